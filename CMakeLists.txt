@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(fsdvln VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FSDVLN_NATIVE "Compile with -march=native (performance figures are quoted with it on)" ON)
+option(FSDVLN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(FSDVLN_TESTS "Build the Catch2 test executables" ON)
+
+add_compile_options(-Wall -Wextra)
+if(FSDVLN_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(FSDVLN_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(octomap REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(Eigen3 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+include(cmake/modules.cmake)
+
+# Dependency direction (DESIGN.md): worlds <- sim <- instructions; worlds <- render;
+# {sim, render, instructions, nn} <- agent <- tools.
+add_subdirectory(worlds)
+add_subdirectory(sim)
+add_subdirectory(render)
+add_subdirectory(instructions)
+add_subdirectory(agent/nn)
+add_subdirectory(agent)
+add_subdirectory(tools)
+
+if(FSDVLN_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  include(CTest)
+  include(Catch)
+  add_subdirectory(tests)
+endif()

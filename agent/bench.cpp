@@ -1,0 +1,104 @@
+#include "agent/bench.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "worlds/json_reader.h"
+
+namespace fsd::agent {
+
+BenchParam param(const std::string& key, double value) { return {key, json::Json(value).dump()}; }
+BenchParam param(const std::string& key, long long value) {
+  return {key, json::Json(value).dump()};
+}
+BenchParam param(const std::string& key, int value) { return {key, json::Json(value).dump()}; }
+BenchParam param(const std::string& key, const std::string& value) {
+  return {key, json::Json(value).dump()};
+}
+BenchParam param(const std::string& key, const char* value) {
+  return param(key, std::string(value));
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::vector<double> timeRepeats(int repeats, const std::function<void()>& work) {
+  std::vector<double> ms;
+  ms.reserve(static_cast<std::size_t>(std::max(repeats, 0)));
+  for (int i = 0; i < repeats; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    work();
+    const auto t1 = std::chrono::steady_clock::now();
+    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  return ms;
+}
+
+namespace {
+bool nativeBuild() {
+#ifdef FSDVLN_NATIVE_BUILD
+  return true;
+#else
+  return false;
+#endif
+}
+std::string compilerName() {
+#if defined(__clang__)
+  return std::string("clang ") + __clang_version__;
+#elif defined(__GNUC__)
+  return std::string("g++ ") + __VERSION__;
+#else
+  return "unknown";
+#endif
+}
+}  // namespace
+
+std::string benchJson(const std::vector<BenchResult>& results) {
+  json::Json doc;
+  doc["schema"] = "fsdvln.bench/1";
+  doc["build"] = {{"native", nativeBuild()}, {"compiler", compilerName()}};
+  json::Json list = json::Json::array();
+  for (const BenchResult& r : results) {
+    json::Json o;
+    o["name"] = r.name;
+    o["value"] = r.value;
+    o["unit"] = r.unit;
+    o["repeats"] = r.repeats;
+    json::Json params = json::Json::object();
+    for (const BenchParam& p : r.params) params[p.key] = json::Json::parse(p.json);
+    o["params"] = params;
+    list.push_back(o);
+  }
+  doc["results"] = list;
+  return doc.dump(2) + "\n";
+}
+
+std::string benchTable(const std::vector<BenchResult>& results) {
+  std::size_t width = 4;
+  for (const BenchResult& r : results) width = std::max(width, r.name.size());
+  std::string out;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-*s %12s  %-9s %7s  %s\n", int(width), "name", "median",
+                "unit", "repeats", "params");
+  out += line;
+  for (const BenchResult& r : results) {
+    std::string params;
+    for (const BenchParam& p : r.params) {
+      if (!params.empty()) params += " ";
+      params += p.key + "=" + p.json;
+    }
+    std::snprintf(line, sizeof line, "%-*s %12.4g  %-9s %7d  %s\n", int(width), r.name.c_str(),
+                  r.value, r.unit.c_str(), r.repeats, params.c_str());
+    out += line;
+  }
+  std::snprintf(line, sizeof line, "build: %s, %s\n", nativeBuild() ? "native" : "portable",
+                compilerName().c_str());
+  out += line;
+  return out;
+}
+
+}  // namespace fsd::agent

@@ -1,0 +1,49 @@
+// Speed figures for `fsdvln bench SUITE`: one result per figure, the value a median over
+// repeats, printed as a table or as `fsdvln.bench/1` JSON (DESIGN.md). Each suite lives in
+// agent/bench_<suite>.cpp and returns its results; timing is done here, never in tests.
+#pragma once
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace fsd::agent {
+
+struct BenchParam {
+  std::string key;
+  std::string json;  // the value as JSON text: 300, "downtown", [224,224]
+};
+
+struct BenchResult {
+  std::string name;    // e.g. "worlds.generate_ms"
+  double value = 0;    // the median
+  std::string unit;    // "ms", "us", "frames/s", "GFLOP/s", ...
+  int repeats = 0;
+  std::vector<BenchParam> params;
+};
+
+struct BenchOptions {
+  int repeats = 0;   // 0: each figure's own default
+  bool quick = false;  // fewer repeats and smaller inputs, for smoke tests of the command
+  int repeatsOr(int fallback) const { return repeats > 0 ? repeats : (quick ? 3 : fallback); }
+};
+
+BenchParam param(const std::string& key, double value);
+BenchParam param(const std::string& key, long long value);
+BenchParam param(const std::string& key, int value);
+BenchParam param(const std::string& key, const std::string& value);
+BenchParam param(const std::string& key, const char* value);
+
+double median(std::vector<double> values);
+
+// Runs `work` `repeats` times and returns each run's wall time in milliseconds.
+std::vector<double> timeRepeats(int repeats, const std::function<void()>& work);
+
+// `fsdvln.bench/1`: {schema, build {native, compiler}, results: [...]}, ending in a newline.
+std::string benchJson(const std::vector<BenchResult>& results);
+// The same figures as an aligned table.
+std::string benchTable(const std::vector<BenchResult>& results);
+
+}  // namespace fsd::agent

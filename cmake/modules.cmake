@@ -1,0 +1,45 @@
+# fsd_add_module(NAME <target> DIR <folder> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# One library per module folder. Sources are globbed so that a new file needs no CMake edit;
+# a module that has no .cpp yet is an INTERFACE library holding its headers.
+function(fsd_add_module)
+  cmake_parse_arguments(M "" "NAME;DIR;EXCLUDE" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${M_DIR}/*.cpp")
+  if(M_EXCLUDE)
+    list(FILTER _srcs EXCLUDE REGEX "${M_EXCLUDE}")
+  endif()
+  if(_srcs)
+    add_library(${M_NAME} STATIC ${_srcs})
+    target_include_directories(${M_NAME} PUBLIC ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${M_NAME} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  else()
+    add_library(${M_NAME} INTERFACE)
+    target_include_directories(${M_NAME} INTERFACE ${PROJECT_SOURCE_DIR})
+    target_link_libraries(${M_NAME} INTERFACE ${M_PUBLIC_DEPS})
+  endif()
+  add_library(fsd::${M_NAME} ALIAS ${M_NAME})
+endfunction()
+
+# fsd_add_module_tests(NAME <label> DIR <tests folder> LIBS <targets...> [EXCLUDE <regex>])
+# One Catch2 executable per module. Tests tagged [gl] get the CTest label `gl` so that they can
+# be run alone (ctest -L gl) or skipped (ctest -LE gl); both sets run in CI.
+function(fsd_add_module_tests)
+  cmake_parse_arguments(T "" "NAME;DIR;EXCLUDE" "LIBS" ${ARGN})
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${T_DIR}/*.cpp")
+  if(T_EXCLUDE)
+    list(FILTER _srcs EXCLUDE REGEX "${T_EXCLUDE}")
+  endif()
+  if(NOT _srcs)
+    return()
+  endif()
+  set(_exe test_${T_NAME})
+  add_executable(${_exe} ${_srcs})
+  target_link_libraries(${_exe} PRIVATE fsd_catch_main ${T_LIBS})
+  target_compile_definitions(${_exe} PRIVATE
+    FSDVLN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    FSDVLN_BINARY="$<TARGET_FILE:fsdvln>")
+  add_dependencies(${_exe} fsdvln)
+  catch_discover_tests(${_exe} TEST_SPEC "~[gl]" TEST_PREFIX "${T_NAME}: "
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES LABELS gl)
+endfunction()

@@ -1,0 +1,19 @@
+add_library(fsd_catch_main STATIC catch_main.cpp)
+target_link_libraries(fsd_catch_main PUBLIC Catch2::Catch2)
+target_include_directories(fsd_catch_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# One executable per module; tests mirror the source tree.
+fsd_add_module_tests(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}/worlds
+  LIBS worlds nlohmann_json::nlohmann_json)
+fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim
+  LIBS sim nlohmann_json::nlohmann_json)
+fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
+  LIBS render nlohmann_json::nlohmann_json opencv_imgcodecs)
+fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructions
+  LIBS instructions nlohmann_json::nlohmann_json)
+fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
+fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent EXCLUDE "/agent/nn/"
+  LIBS agent nlohmann_json::nlohmann_json)
+# End-to-end tests of the command: they run the built `fsdvln` on the shipped data.
+fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools
+  LIBS worlds nlohmann_json::nlohmann_json)

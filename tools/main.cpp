@@ -1,0 +1,96 @@
+// fsdvln: the one command. Subcommands register themselves (tools/command.h); this file builds
+// the command tree, runs it, and turns every failure into the one-line error of DESIGN.md.
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <map>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "tools/command.h"
+#include "worlds/error.h"
+
+namespace fsd::tools {
+namespace {
+
+struct Registered {
+  std::string group;
+  int order;
+  SetupFn setup;
+};
+
+std::vector<Registered>& registry() {
+  static std::vector<Registered> r;
+  return r;
+}
+
+const std::map<std::string, std::string>& groupHelp() {
+  static const std::map<std::string, std::string> help = {
+      {"world", "make, inspect and look at worlds"},
+      {"sim", "step a UAV through a world from the shell"},
+      {"dataset", "build, summarise and verify navigation data sets"},
+      {"bench", "speed figures, medians over repeats (--json for fsdvln.bench/1)"},
+  };
+  return help;
+}
+
+}  // namespace
+
+bool registerCommand(const char* group, int order, SetupFn setup) {
+  registry().push_back({group, order, setup});
+  return true;
+}
+
+void printLine(const std::string& line) {
+  std::cout << line << '\n' << std::flush;
+}
+
+}  // namespace fsd::tools
+
+int main(int argc, char** argv) {
+  using namespace fsd::tools;
+  CLI::App app{"fsdvln: an aerial vision-language-navigation simulator and fast-slow agent"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "fsdvln 0.1.0");
+
+  auto entries = registry();
+  std::stable_sort(entries.begin(), entries.end(), [](const Registered& a, const Registered& b) {
+    return a.group != b.group ? a.group < b.group : a.order < b.order;
+  });
+  std::map<std::string, CLI::App*> groups;
+  for (const Registered& e : entries) {
+    CLI::App* parent = &app;
+    if (!e.group.empty()) {
+      auto it = groups.find(e.group);
+      if (it == groups.end()) {
+        const auto help = groupHelp().find(e.group);
+        CLI::App* g = app.add_subcommand(e.group, help == groupHelp().end() ? "" : help->second);
+        g->require_subcommand(1);
+        it = groups.emplace(e.group, g).first;
+      }
+      parent = it->second;
+    }
+    e.setup(*parent);
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "fsdvln: error: " << e.what() << " (see --help)\n";
+    return 2;
+  } catch (const fsd::Error& e) {
+    std::cerr << "fsdvln: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "fsdvln: error: internal error: " << e.what() << '\n';
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,2 @@
+fsd_add_module(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

@@ -1,0 +1,15 @@
+// Reading and writing whole files with the project's error conventions: a failure names the
+// file; writes go to a temporary name in the same folder and are renamed, so that a reader
+// never sees a half-written file and an error leaves nothing behind.
+#pragma once
+
+#include <string>
+
+namespace fsd {
+
+std::string readTextFile(const std::string& path);
+void writeFileAtomic(const std::string& path, const std::string& bytes);
+// A path named inside a file is relative to that file (absolute paths stay as they are).
+std::string resolveRelativeTo(const std::string& file, const std::string& path);
+
+}  // namespace fsd
