@@ -4,28 +4,44 @@
 
 namespace fsd::json {
 
+namespace {
+std::string lineColumn(const std::string& text, std::size_t offset) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i < std::min(offset, text.size()); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return std::to_string(line) + ":" + std::to_string(col);
+}
+}  // namespace
+
 Json parse(const std::string& text, const std::string& label) {
   try {
     return Json::parse(text);
+  } catch (const nlohmann::json::out_of_range& e) {
+    // 1e999 and the like: nlohmann refuses them without a position, so find the number.
+    std::string what = e.what();
+    const auto q0 = what.find('\'');
+    const auto q1 = what.rfind('\'');
+    std::string token = q0 != std::string::npos && q1 > q0 ? what.substr(q0 + 1, q1 - q0 - 1) : "";
+    const auto at = token.empty() ? std::string::npos : text.find(token);
+    throw Error(label + ":" + lineColumn(text, at == std::string::npos ? 0 : at) +
+                ": expected a finite number, got " + (token.empty() ? "an overflowing number" : token) +
+                " (too large to represent)");
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte counts from 1 and points at the last byte read.
     const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i < end; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
-      } else {
-        ++col;
-      }
-    }
+    const std::string where = lineColumn(text, end);
     std::string what = e.what();
     // Drop nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: ".
     const auto colon = what.find(": ");
     if (colon != std::string::npos) what = what.substr(colon + 2);
     if (text.find_first_not_of(" \t\r\n") == std::string::npos) what = "the file is empty";
-    throw Error(label + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                ": expected valid JSON, got " + what);
+    throw Error(label + ":" + where + ": expected valid JSON, got " + what);
   }
 }
 
