@@ -20,6 +20,12 @@ endif()
 if(FSDVLN_NATIVE)
   add_compile_options(-march=native)
 endif()
+# GCC 12 reports maybe-uninitialized inside its own AVX-512 intrinsics when it inlines Eigen's
+# kernels under -march=native: a false positive in a system header that -Werror would turn into
+# a failed build on AVX-512 machines.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)

@@ -19,11 +19,12 @@ function(fsd_add_module)
   add_library(fsd::${M_NAME} ALIAS ${M_NAME})
 endfunction()
 
-# fsd_add_module_tests(NAME <label> DIR <tests folder> LIBS <targets...> [EXCLUDE <regex>])
+# fsd_add_module_tests(NAME <label> DIR <tests folder> LIBS <targets...> [EXCLUDE <regex>]
+#                      [NEEDS_BINARY])   NEEDS_BINARY: the tests run the built fsdvln
 # One Catch2 executable per module. Tests tagged [gl] get the CTest label `gl` so that they can
 # be run alone (ctest -L gl) or skipped (ctest -LE gl); both sets run in CI.
 function(fsd_add_module_tests)
-  cmake_parse_arguments(T "" "NAME;DIR;EXCLUDE" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "NEEDS_BINARY" "NAME;DIR;EXCLUDE" "LIBS" ${ARGN})
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${T_DIR}/*.cpp")
   if(T_EXCLUDE)
     list(FILTER _srcs EXCLUDE REGEX "${T_EXCLUDE}")
@@ -37,7 +38,9 @@ function(fsd_add_module_tests)
   target_compile_definitions(${_exe} PRIVATE
     FSDVLN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     FSDVLN_BINARY="$<TARGET_FILE:fsdvln>")
-  add_dependencies(${_exe} fsdvln)
+  if(T_NEEDS_BINARY)
+    add_dependencies(${_exe} fsdvln)
+  endif()
   catch_discover_tests(${_exe} TEST_SPEC "~[gl]" TEST_PREFIX "${T_NAME}: "
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
