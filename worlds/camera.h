@@ -25,8 +25,14 @@ struct CameraConfig {
   double max_range = 100;  // depth: nothing within this distance along the axis reads this
 };
 
+// Intrinsics: fx = (width / 2) / tan(fov / 2), fy = fx (square pixels), principal point at the
+// image centre (width / 2, height / 2); so tan(vfov / 2) = tan(fov / 2) * height / width.
+// Axes for yaw y and pitch p: forward = (cos p cos y, cos p sin y, sin p), right = (sin y,
+// -cos y, 0), up = right x forward. Image x grows to the right, y downwards.
 class Camera {
  public:
+  // Throws fsd::Error for a size <= 0, fov_deg outside (0, 180), pitch_deg outside [-90, 90]
+  // or max_range <= 0.
   explicit Camera(const CameraConfig& config = {});
 
   const CameraConfig& config() const { return config_; }
@@ -54,7 +60,10 @@ class Camera {
   // is not in front of the camera.
   std::optional<Vec3> project(const Pose& pose, Vec3 world) const;
 
-  // OpenGL matrices, column-major: world -> eye (looking down -z) and eye -> clip.
+  // OpenGL matrices, column-major (element [col * 4 + row]): world -> eye (x right, y up,
+  // looking down -z) and eye -> clip, such that P * V * world, divided by w, maps to image
+  // coordinates by x = (ndc_x + 1) / 2 * width, y = (1 - ndc_y) / 2 * height, as project()
+  // does (row 0 of a glReadPixels read-back is the image's bottom row).
   std::array<float, 16> viewMatrix(const Pose& pose) const;
   std::array<float, 16> projectionMatrix(double near_m, double far_m) const;
 
