@@ -8,8 +8,9 @@ namespace fsd::worlds {
 namespace {
 
 // Nouns that a building's tags or name may give it, in the order they win.
-constexpr std::array<const char*, 10> kNamedNouns = {
-    "lighthouse", "chimney", "crane", "tank", "silo", "warehouse", "pavilion", "hall", "tower", "shed"};
+constexpr std::array<const char*, 14> kNamedNouns = {
+    "lighthouse", "chimney", "crane", "tank", "silo", "warehouse", "container", "quay", "pier",
+    "pavilion", "hall", "tower", "shed", "kiosk"};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),

@@ -1,0 +1,58 @@
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "tools/command.h"
+#include "worlds/error.h"
+#include "worlds/generator.h"
+#include "worlds/world_json.h"
+
+namespace {
+
+void setupWorldGenerate(CLI::App& parent) {
+  struct Args {
+    std::string style, out;
+    std::uint64_t seed = 0;
+    double size = 600;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = parent.add_subcommand(
+      "generate", "Generate a city of one style from a seed (the same seed gives the same file)");
+  cmd->add_option("--style", args->style, "downtown, industrial, park, village or harbor")
+      ->required();
+  cmd->add_option("--seed", args->seed, "random seed (a non-negative integer)")->required();
+  cmd->add_option("--size", args->size, "side of the square city in metres, 100 to 3000")
+      ->default_val(600);
+  cmd->add_option("--out", args->out, "world file to write (fsdvln.world/1)")->required();
+  cmd->callback([args] {
+    const auto style = fsd::worlds::parseStyle(args->style);
+    if (!style) {
+      throw fsd::Error("--style: expected one of " + fsd::worlds::styleWords() + ", got \"" +
+                       args->style + "\"");
+    }
+    if (!(args->size >= 100 && args->size <= 3000)) {
+      char got[64];
+      std::snprintf(got, sizeof got, "%g", args->size);
+      throw fsd::Error(std::string("--size: expected a number from 100 to 3000 metres, got ") +
+                       got);
+    }
+    fsd::worlds::GeneratorConfig config;
+    config.style = *style;
+    config.seed = args->seed;
+    config.size_m = args->size;
+    const fsd::worlds::World world = fsd::worlds::generateWorld(config);
+    fsd::worlds::saveWorld(world, args->out);
+    std::size_t landmarks = 0;
+    for (const auto& b : world.buildings) landmarks += b.isLandmark() ? 1 : 0;
+    char line[512];
+    std::snprintf(line, sizeof line,
+                  "%s: %s, seed %llu, %g x %g m: %zu buildings (%zu landmarks), %zu streets",
+                  args->out.c_str(), args->style.c_str(),
+                  static_cast<unsigned long long>(args->seed), args->size, args->size,
+                  world.buildings.size(), landmarks, world.streets.size());
+    fsd::tools::printLine(line);
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("world", 10, setupWorldGenerate);

@@ -1,0 +1,148 @@
+// Internal to the city generator (worlds/generator*.cpp): the seeded random source, the placer
+// that keeps footprints clear of each other and of the streets through a spatial grid, and the
+// pieces the style recipes share. Not a public header.
+#pragma once
+
+#include <cstdint>
+#include <initializer_list>
+#include <random>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "worlds/footprint.h"
+#include "worlds/generator.h"
+#include "worlds/world.h"
+
+namespace fsd::worlds::gen {
+
+// Every draw comes from the raw 64-bit output of mt19937_64 through our own conversions, so that
+// a seed gives the same city with every standard library.
+class Rng {
+ public:
+  explicit Rng(std::uint64_t seed) : engine_(seed) {}
+  double uniform();                      // [0, 1)
+  double uniform(double lo, double hi);  // [lo, hi)
+  int integer(int lo, int hi);           // lo..hi inclusive
+  bool chance(double p) { return uniform() < p; }
+  double normal();  // standard normal (Box-Muller)
+  template <class T>
+  T pick(std::initializer_list<T> items) {
+    return *(items.begin() + integer(0, static_cast<int>(items.size()) - 1));
+  }
+  template <class T>
+  const T& pick(const std::vector<T>& items) {
+    return items[static_cast<std::size_t>(integer(0, static_cast<int>(items.size()) - 1))];
+  }
+
+ private:
+  std::mt19937_64 engine_;
+};
+
+struct Rect {
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  double width() const { return x1 - x0; }
+  double depth() const { return y1 - y0; }
+  Vec2 center() const { return {(x0 + x1) / 2, (y0 + y1) / 2}; }
+};
+
+// The footprint grown by `m` on every side (a superset of the points within m of it).
+Footprint inflate(const Footprint& f, double m);
+Footprint rectFootprint(const Rect& r);
+Footprint circleFootprint(Vec2 c, double radius);
+
+// Footprints bucketed by a uniform grid of cells, for overlap queries that look only nearby.
+class FootprintGrid {
+ public:
+  FootprintGrid(double lo, double hi, double cell);
+  void add(const Footprint& f);
+  bool overlapsAny(const Footprint& f) const;
+
+ private:
+  void cellRange(const Extent2& e, int& i0, int& i1, int& j0, int& j1) const;
+  double lo_, cell_;
+  int n_;
+  std::vector<Footprint> prints_;
+  std::vector<std::vector<int>> cells_;
+  mutable std::vector<unsigned> stamp_;
+  mutable unsigned tick_ = 0;
+};
+
+// The city being built: streets, open ground kept free, and the buildings placed so far.
+class City {
+ public:
+  explicit City(const GeneratorConfig& config);
+
+  const GeneratorConfig& config() const { return config_; }
+  Style style() const { return config_.style; }
+  double half() const { return half_; }
+  double margin() const { return config_.margin_m; }
+  double streetMin() const { return config_.street_min_m; }
+  Rng& rng() { return rng_; }
+
+  void addStreet(Vec2 from, Vec2 to, double width);
+  // Ground no building may take (lawns, water); the margin applies to it as to streets.
+  void keepOpen(const Footprint& f);
+  // Rounds the building to the file's precision, then adds it when its footprint grown by the
+  // margin touches no building, street or open ground and lies inside the city. Returns whether
+  // it was added.
+  bool place(Building b);
+  // The same for a landmark: tags it and refuses a description another landmark already has.
+  bool placeLandmark(Building b);
+  std::size_t landmarkCount() const { return landmarkPhrases_.size(); }
+  bool isLandmarkPhraseFree(const Building& b) const;
+  // Whether no building stands on this ground (streets and open ground not considered).
+  bool isFree(const Footprint& f) const { return !taken_.overlapsAny(f); }
+
+  const std::vector<Street>& streets() const { return streets_; }
+  std::vector<Building>& buildings() { return buildings_; }
+
+ private:
+  bool fits(const Building& b) const;
+  GeneratorConfig config_;
+  double half_;
+  Rng rng_;
+  std::vector<Street> streets_;
+  std::vector<Building> buildings_;
+  FootprintGrid open_;
+  FootprintGrid taken_;
+  std::set<std::string> landmarkPhrases_;
+};
+
+// Building makers shared by the styles. All sizes in metres.
+Building makeBox(Vec2 c, double w, double d, double h, double yaw_deg = 0);
+Building makeRound(Shape shape, Vec2 c, double diameter, double h);
+void paint(Building& b, Color c, Rng& rng);   // colour word and a slightly varied rgb of it
+void addSpire(Building& b, double fraction);  // roof spire taking `fraction` of the height
+
+// Streets on a jittered grid: centre lines across the whole city, widths from `widths`.
+struct StreetGrid {
+  std::vector<double> xs, xw, ys, yw;  // centre lines and widths
+};
+StreetGrid makeStreetGrid(City& city, double gapLo, double gapHi, double yLo,
+                          std::initializer_list<double> widths);
+// The blocks between the grid's streets (and the city edge / `yLo`), shrunk by the margin.
+std::vector<Rect> blocksOf(const City& city, const StreetGrid& grid, double yLo);
+// Guillotine split of a block into lots no side longer than maxSide, `gap` between lots.
+std::vector<Rect> splitLots(Rng& rng, const Rect& block, double maxSide, double minSide,
+                            double gap);
+
+// Landmarks the style proposes at a point; `foot` is the largest footprint side to use.
+using LandmarkMaker = Building (*)(City& city, Vec2 at, double foot);
+// A landmark of the common shapes (box, cylinder, tiered, pagoda, lshape, dome), height in
+// [hLo, hHi], with spires now and then.
+Building genericLandmark(City& city, Vec2 at, double foot, std::initializer_list<Shape> shapes,
+                         std::initializer_list<Color> colors,
+                         std::initializer_list<Windows> windows, double hLo, double hHi);
+// Spreads landmarks over the city: one per cell of a grid over the inner area, then more
+// anywhere until there are at least 8.
+void placeLandmarks(City& city, LandmarkMaker make);
+
+// The style recipes, one per file.
+void buildDowntown(City& city);
+void buildIndustrial(City& city);
+void buildPark(City& city);
+void buildVillage(City& city);
+void buildHarbor(City& city);
+
+}  // namespace fsd::worlds::gen
