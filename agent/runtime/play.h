@@ -1,0 +1,40 @@
+// `fsdvln play`: a scenario played back into a run dump — script playback, oracle playback of a
+// data set episode, and later learned policies.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/runtime/scenario.h"
+#include "sim/metrics.h"
+#include "sim/step_record.h"
+
+namespace fsd::agent {
+
+struct PlayOptions {
+  std::string out_dir;
+  bool video = false;  // on top of the scenario's dump.video
+  sim::MetricConvention metrics = sim::MetricConvention::Textbook;
+  bool force = false;
+  // Called once per waypoint with a one-line progress text.
+  std::function<void(const std::string&)> progress;
+};
+
+struct PlayReport {
+  int steps = 0;  // executed actions, stop included
+  sim::EndReason reason = sim::EndReason::None;
+  bool script_ended = false;  // the policy fell silent before the episode ended
+  std::optional<sim::Contact> contact;
+  std::optional<sim::EpisodeMetrics> metrics;
+  std::vector<std::string> files;
+  // One line for people: how the run ended and where the dump is.
+  std::string summary;
+};
+
+// `scenario_label` names the scenario in messages. Throws fsd::Error on bad input; nothing is
+// left in out_dir then.
+PlayReport playScenario(const Scenario& scenario, const PlayOptions& options);
+
+}  // namespace fsd::agent

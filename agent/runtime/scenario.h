@@ -1,0 +1,72 @@
+// Scenarios, `fsdvln.scenario/1` (DESIGN.md): what `fsdvln play` plays back — a world (a file,
+// or a style and seed to generate one), a start, and one of a script of actions, a data set
+// episode (oracle playback of its reference actions) or a policy; optional instruction, goal,
+// camera and what to dump. `fsdvln fly` saves flights in this format.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sim/actions.h"
+#include "sim/episode.h"
+#include "worlds/camera.h"
+#include "worlds/extras.h"
+#include "worlds/words.h"
+
+namespace fsd::agent {
+
+inline constexpr const char* kScenarioSchema = "fsdvln.scenario/1";
+
+struct GeneratedWorld {
+  worlds::Style style = worlds::Style::Downtown;
+  std::uint64_t seed = 0;
+  double size_m = 600;
+};
+
+struct EpisodeRef {
+  std::string file;       // as written
+  std::string file_path;  // resolved against the scenario file
+  int index = 0;
+};
+
+struct DumpSettings {
+  bool frames = true;
+  bool depth = true;
+  bool video = false;
+};
+
+struct Scenario {
+  // The world: a path (as written and resolved), or a generated one; neither when the episode
+  // names it.
+  std::optional<std::string> world;
+  std::string world_path;
+  std::optional<GeneratedWorld> generate;
+
+  std::optional<sim::FilePose> start;
+  // Exactly one of these drives the UAV.
+  std::optional<std::vector<sim::Action>> script;
+  std::optional<EpisodeRef> episode;
+  std::optional<std::string> policy;
+  std::optional<std::string> model;  // as written
+  std::string model_path;            // resolved against the scenario file
+
+  std::optional<std::string> instruction;
+  std::optional<sim::Goal> goal;
+  std::optional<int> max_steps;
+  worlds::CameraConfig camera;
+  bool camera_given = false;
+  DumpSettings dump;
+  bool dump_given = false;
+  Extras extras;
+};
+
+// Reads and validates; throws fsd::Error "FILE: /pointer: expected ..., got ...".
+Scenario loadScenario(const std::string& path);
+Scenario parseScenario(const std::string& text, const std::string& label);
+// The file text (`world`, `episode.file` written as they were given).
+std::string scenarioToJson(const Scenario& scenario);
+void saveScenario(const Scenario& scenario, const std::string& path);
+
+}  // namespace fsd::agent

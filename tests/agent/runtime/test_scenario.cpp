@@ -1,0 +1,99 @@
+#include <catch2/catch.hpp>
+
+#include "agent/runtime/scenario.h"
+#include "worlds/error.h"
+
+using namespace fsd::agent;
+
+namespace {
+std::string errorOf(const std::string& text) {
+  try {
+    parseScenario(text, "dir/s.json");
+  } catch (const fsd::Error& e) {
+    return e.what();
+  }
+  FAIL("accepted: " << text);
+  return "";
+}
+}  // namespace
+
+TEST_CASE("a script scenario reads with its defaults", "[scenario]") {
+  const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1", "world": "../w.json",
+      "start": {"position": [1, 2, 30], "yaw_deg": 270}, "script": ["ascend", "forward_9", "stop"]})",
+                                   "dir/s.json");
+  CHECK(*s.world == "../w.json");
+  CHECK(s.world_path == "w.json");  // relative to the scenario file
+  REQUIRE(s.start);
+  CHECK(s.start->yaw_deg == -90);   // wrapped to (-180, 180]
+  REQUIRE(s.script);
+  CHECK(s.script->size() == 3);
+  CHECK(s.script->at(1) == fsd::sim::Action::Forward9);
+  CHECK(s.dump.frames);
+  CHECK(s.dump.depth);
+  CHECK_FALSE(s.dump.video);
+  CHECK(s.camera.width == 224);
+  CHECK(s.camera.pitch_deg == -10);
+}
+
+TEST_CASE("a generated world, an episode, camera and dump settings", "[scenario]") {
+  const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1",
+      "world": {"style": "village", "seed": 4, "size": 300},
+      "episode": {"file": "eps.jsonl", "index": 3},
+      "camera": {"width": 320, "height": 240, "fov_deg": 80, "pitch_deg": -20},
+      "dump": {"video": true, "depth": false}})",
+                                   "dir/s.json");
+  REQUIRE(s.generate);
+  CHECK(s.generate->style == fsd::worlds::Style::Village);
+  CHECK(s.generate->seed == 4);
+  CHECK(s.generate->size_m == 300);
+  REQUIRE(s.episode);
+  CHECK(s.episode->file_path == "dir/eps.jsonl");
+  CHECK(s.episode->index == 3);
+  CHECK(s.camera.width == 320);
+  CHECK(s.camera.fov_deg == 80);
+  CHECK(s.dump.video);
+  CHECK_FALSE(s.dump.depth);
+  CHECK(s.dump.frames);
+}
+
+TEST_CASE("a scenario round-trips through its file text", "[scenario]") {
+  const std::string text = R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [1, 2, 30], "yaw_deg": 45}, "instruction": "go",
+      "goal": {"position": [50, 0, 20]}, "script": ["turn_left", "stop"], "max_steps": 20,
+      "note": "kept"})";
+  const Scenario s = parseScenario(text, "s.json");
+  const std::string once = scenarioToJson(s);
+  CHECK(scenarioToJson(parseScenario(once, "s.json")) == once);
+  CHECK(once.find("\"note\": \"kept\"") != std::string::npos);
+}
+
+TEST_CASE("bad scenario files get one-line errors naming the field", "[scenario][errors]") {
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 10]}, "script": ["forward_9", "jump"]})") ==
+        "dir/s.json: /script/1: expected one of stop, forward_3, turn_left, turn_right, ascend, "
+        "descend, forward_6, forward_9, got \"jump\"");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0]}, "script": []})") ==
+        "dir/s.json: /start/position: expected an array of 3 numbers, got an array of 2 items");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}})") ==
+        "dir/s.json: /: expected exactly one of `script`, `episode` or `policy`, got 0 of them");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json", "script": []})") ==
+        "dir/s.json: /start: expected a start {position, yaw_deg} (only an episode may leave it "
+        "out), got nothing (the field is missing)");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "start": {"position": [0, 0, 1]},
+      "script": []})")
+            .find("/world: expected a world file path") != std::string::npos);
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": {"style": "moon", "seed": 1},
+      "start": {"position": [0, 0, 1]}, "script": []})") ==
+        "dir/s.json: /world/style: expected one of downtown, industrial, park, village, harbor, "
+        "got \"moon\"");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}, "script": [], "camera": {"width": 0}})") ==
+        "dir/s.json: /camera/width: expected an integer from 8 to 4096, got 0");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}, "script": [], "dump": {"video": "yes"}})") ==
+        "dir/s.json: /dump/video: expected true or false, got \"yes\"");
+  CHECK(errorOf(R"({"schema": "fsdvln.world/1"})") ==
+        "dir/s.json: /schema: expected \"fsdvln.scenario/1\", got \"fsdvln.world/1\"");
+}

@@ -1,0 +1,49 @@
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <unistd.h>
+
+#include "agent/runtime/play.h"
+#include "tools/command.h"
+
+namespace {
+
+void setupPlay(CLI::App& parent) {
+  struct Args {
+    std::string scenario, out, metrics = "textbook";
+    bool video = false, force = false, quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = parent.add_subcommand(
+      "play", "Play a scenario (a script or a data set episode) back into a run dump: frames, "
+              "depth, trajectory.json, topdown.png, montage.png, metrics.json");
+  cmd->add_option("SCENARIO", args->scenario, "scenario file (fsdvln.scenario/1)")->required();
+  cmd->add_option("--out", args->out, "the run dump folder (refused if it exists, see --force)")
+      ->required();
+  cmd->add_flag("--video", args->video, "also write video.mp4");
+  cmd->add_option("--metrics", args->metrics,
+                  "metrics convention: textbook, aerialvln, openfly, citynav, traveluav")
+      ->capture_default_str();
+  cmd->add_flag("--force", args->force, "replace an existing --out folder");
+  cmd->add_flag("--quiet", args->quiet, "no progress line");
+  cmd->callback([args] {
+    fsd::agent::PlayOptions options;
+    options.out_dir = args->out;
+    options.video = args->video;
+    options.force = args->force;
+    options.metrics = fsd::sim::parseConvention(args->metrics);
+    const bool tty = isatty(STDERR_FILENO);
+    if (!args->quiet && tty) {
+      options.progress = [](const std::string& line) {
+        std::cerr << "\rplay: " << line << "\x1b[K" << std::flush;
+      };
+    }
+    const auto scenario = fsd::agent::loadScenario(args->scenario);
+    const auto report = fsd::agent::playScenario(scenario, options);
+    if (!args->quiet && tty) std::cerr << "\n";
+    fsd::tools::printLine("play: " + report.summary);
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("", 30, setupPlay);
