@@ -5,7 +5,7 @@ target_include_directories(fsd_catch_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # One executable per module; tests mirror the source tree.
 fsd_add_module_tests(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}/worlds
   LIBS worlds nlohmann_json::nlohmann_json)
-fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim
+fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim NEEDS_BINARY
   LIBS sim nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
   LIBS render nlohmann_json::nlohmann_json opencv_imgcodecs)

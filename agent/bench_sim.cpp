@@ -1,0 +1,157 @@
+#include "agent/bench_sim.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include "sim/simulator.h"
+#include "worlds/generator.h"
+#include "worlds/world_json.h"
+
+namespace fsd::agent {
+
+namespace {
+
+struct BenchWorld {
+  std::string name;
+  worlds::World world;
+};
+
+std::string examplesDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("FSDVLN_EXAMPLES")) return env;
+  for (const char* dir : {"worlds/examples", "../worlds/examples", "../../worlds/examples"}) {
+    if (fs::exists(fs::path(dir) / "demo.json")) return dir;
+  }
+  return "worlds/examples";
+}
+
+std::vector<BenchWorld> benchWorlds(bool quick) {
+  namespace fs = std::filesystem;
+  std::vector<BenchWorld> out;
+  const fs::path dir = examplesDir();
+  if (fs::exists(dir / "demo.json")) out.push_back({"demo", worlds::loadWorld((dir / "demo.json").string())});
+  if (quick && !out.empty()) return out;
+  for (worlds::Style style : worlds::kAllStyles) {
+    const std::string name(worlds::toString(style));
+    const fs::path file = dir / (name + ".json");
+    if (fs::exists(file)) {
+      out.push_back({name, worlds::loadWorld(file.string())});
+    } else {
+      worlds::GeneratorConfig config;
+      config.style = style;
+      config.seed = 1;
+      out.push_back({name + " (generated)", worlds::generateWorld(config)});
+    }
+    if (quick) break;
+  }
+  return out;
+}
+
+// Uniform in [0, 1) from the raw 64 bits: byte-stable across standard libraries.
+double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Random points where the UAV may be: inside the bounds, above the ground, clear of buildings.
+std::vector<worlds::Vec3> freePoints(const sim::Simulator& s, std::size_t count, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const auto& b = s.world().bounds;
+  std::vector<worlds::Vec3> out;
+  for (int tries = 0; out.size() < count && tries < 100000; ++tries) {
+    const worlds::Vec3 p{b.min.x + uniform(rng) * (b.max.x - b.min.x),
+                         b.min.y + uniform(rng) * (b.max.y - b.min.y), 2 + uniform(rng) * 58};
+    if (!s.collisionWorld().overlap(p)) out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<BenchParam> worldParams(const BenchWorld& w) {
+  return {param("world", w.name),
+          param("buildings", static_cast<long long>(w.world.buildings.size()))};
+}
+
+}  // namespace
+
+std::vector<BenchResult> benchSim(const BenchOptions& options) {
+  const int repeats = options.repeatsOr(11);
+  std::vector<BenchResult> results;
+  for (const BenchWorld& w : benchWorlds(options.quick)) {
+    const auto primitives = worlds::decompose(w.world);
+    sim::Simulator simulator(w.world);
+    auto params = worldParams(w);
+    auto withParam = [&](BenchParam p) {
+      auto ps = params;
+      ps.push_back(std::move(p));
+      return ps;
+    };
+
+    std::size_t bytes = 0;
+    const auto build_ms = timeRepeats(repeats, [&] {
+      const sim::OccupancyMap map(primitives);
+      bytes = map.memoryBytes();
+    });
+    results.push_back({"sim.octree_build_ms", median(build_ms), "ms", repeats,
+                       withParam(param("resolution", 1.0))});
+    results.push_back({"sim.octree_mb", static_cast<double>(bytes) / 1e6, "MB", 1,
+                       withParam(param("resolution", 1.0))});
+
+    const auto points = freePoints(simulator, 1000, 7);
+    if (points.empty()) continue;
+    std::mt19937_64 rng(11);
+    std::vector<worlds::Vec3> ends;
+    for (const auto& p : points) {
+      const double yaw = uniform(rng) * 2 * worlds::kPi;
+      ends.push_back(p + worlds::Vec3{9 * std::cos(yaw), 9 * std::sin(yaw), 0});
+    }
+    int blocked = 0;
+    const auto sweep_ms = timeRepeats(repeats, [&] {
+      blocked = 0;
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        blocked += !simulator.checkMove(points[i], ends[i]).free;
+      }
+    });
+    results.push_back({"sim.sweep_us", median(sweep_ms) * 1000.0 / points.size(), "us", repeats,
+                       withParam(param("move_m", 9.0))});
+
+    for (int size : {64, 224}) {
+      worlds::CameraConfig camera;
+      camera.width = camera.height = size;
+      const std::size_t images = size == 64 ? 50 : 10;
+      const auto depth_ms = timeRepeats(repeats, [&] {
+        for (std::size_t i = 0; i < images; ++i) {
+          const worlds::Pose pose{points[i % points.size()], uniform(rng) * 2 * worlds::kPi};
+          simulator.castDepthImage(pose, camera);
+        }
+      });
+      results.push_back({"sim.depth_ms", median(depth_ms) / images, "ms", repeats,
+                         withParam(param("size", std::to_string(size) + "x" + std::to_string(size)))});
+    }
+
+    double sink = 0;
+    const auto clearance_ms = timeRepeats(repeats, [&] {
+      for (const auto& p : points) sink += simulator.clearance(p);
+    });
+    results.push_back({"sim.clearance_us", median(clearance_ms) * 1000.0 / points.size(), "us",
+                       repeats, params});
+
+    // Random flights from the free points: every step a swept move (or a turn) and a clearance.
+    long long steps = 0;
+    const auto steps_ms = timeRepeats(repeats, [&] {
+      steps = 0;
+      std::mt19937_64 actions(13);
+      for (std::size_t i = 0; i < 100; ++i) {
+        simulator.reset({points[i % points.size()], 0});
+        while (!simulator.done()) {
+          const auto a = sim::actionFromId(1 + static_cast<int>(actions() % 7));
+          simulator.step(*a);
+          ++steps;
+        }
+      }
+    });
+    results.push_back({"sim.steps_per_s", steps / (median(steps_ms) / 1000.0), "steps/s", repeats,
+                       params});
+    (void)sink;
+  }
+  return results;
+}
+
+}  // namespace fsd::agent

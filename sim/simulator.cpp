@@ -1,0 +1,149 @@
+#include "sim/simulator.h"
+
+#include <cmath>
+
+#include "worlds/error.h"
+
+namespace fsd::sim {
+
+using worlds::Vec3;
+
+namespace {
+// cos and sin of an angle in degrees, exact at multiples of 90 so that axis-aligned flights
+// keep round coordinates (no 1.8e-16 drift in files).
+void cosSinDeg(double deg, double& c, double& s) {
+  double d = std::fmod(deg, 360.0);
+  if (d < 0) d += 360.0;
+  if (d == 0) c = 1, s = 0;
+  else if (d == 90) c = 0, s = 1;
+  else if (d == 180) c = -1, s = 0;
+  else if (d == 270) c = 0, s = -1;
+  else c = std::cos(worlds::degToRad(d)), s = std::sin(worlds::degToRad(d));
+}
+
+CollisionConfig collisionConfig(const SimulatorConfig& c) {
+  CollisionConfig cc;
+  cc.uav_radius = c.uav_radius;
+  cc.contact_margin = c.contact_margin;
+  return cc;
+}
+
+OccupancyConfig occupancyConfig(const SimulatorConfig& c) {
+  OccupancyConfig oc;
+  oc.resolution_m = c.octree_resolution;
+  return oc;
+}
+}  // namespace
+
+Simulator::Simulator(worlds::World world, Config config)
+    : config_(config),
+      world_(std::move(world)),
+      clearance_(worlds::decompose(world_)),
+      collision_(world_, clearance_.primitives(), collisionConfig(config_)),
+      occupancy_(clearance_.primitives(), occupancyConfig(config_)) {
+  if (!(config_.uav_radius > 0) || !(config_.horizontal_speed > 0) ||
+      !(config_.vertical_speed > 0) || !(config_.yaw_rate_deg > 0)) {
+    throw Error("simulator: expected a positive UAV radius, speeds and yaw rate");
+  }
+}
+
+Simulator::~Simulator() = default;
+
+bool Simulator::inBounds(Vec3 p) const {
+  const auto& b = world_.bounds;
+  return p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y &&
+         p.z >= b.min.z && p.z <= b.max.z;
+}
+
+worlds::Pose Simulator::pose() const { return {position_, worlds::degToRad(yaw_deg_)}; }
+
+StepRecord Simulator::recordHere(int step, std::optional<Action> action) const {
+  StepRecord r;
+  r.step = step;
+  r.action = action;
+  r.position = position_;
+  r.yaw_deg = yaw_deg_;
+  r.altitude_m = position_.z;
+  const double c = clearance_.clearance(position_);
+  if (std::isfinite(c)) r.clearance_m = c;
+  r.sim_time_s = sim_time_;
+  return r;
+}
+
+const StepRecord& Simulator::reset(const Episode& episode) {
+  return reset(episode.start, episode.goal, episode.max_steps);
+}
+
+const StepRecord& Simulator::reset(const FilePose& start, std::optional<Goal> goal, int max_steps) {
+  if (max_steps < 1) throw Error("simulator: expected a step limit of at least 1, got " +
+                                 std::to_string(max_steps));
+  position_ = start.position;
+  yaw_deg_ = worlds::wrapDeg(start.yaw_deg);
+  sim_time_ = 0;
+  max_steps_ = max_steps;
+  goal_ = goal;
+  records_.clear();
+  StepRecord r = recordHere(0, std::nullopt);
+  if (auto c = collision_.overlap(position_)) {
+    r.collided = true;
+    r.contact = std::move(c);
+    r.done = true;
+    r.reason = EndReason::Collision;
+  } else if (!inBounds(position_)) {
+    r.done = true;
+    r.reason = EndReason::OutOfBounds;
+  }
+  records_.push_back(std::move(r));
+  return records_.back();
+}
+
+void Simulator::addHoverTime(double seconds) {
+  if (seconds > 0) sim_time_ += seconds;
+}
+
+const StepRecord& Simulator::step(Action action) {
+  if (records_.empty()) throw Error("simulator: step() before reset()");
+  if (done()) {
+    throw Error(std::string("simulator: the episode has ended (") +
+                endReasonName(records_.back().reason) + ")");
+  }
+  const int index = static_cast<int>(records_.size());
+  const ActionEffect e = actionEffect(action);
+  std::optional<Contact> contact;
+  EndReason reason = EndReason::None;
+
+  if (action == Action::Stop) {
+    reason = EndReason::Stop;
+  } else if (e.yaw_deg != 0) {
+    yaw_deg_ = worlds::wrapDeg(yaw_deg_ + e.yaw_deg);
+    sim_time_ += std::abs(e.yaw_deg) / config_.yaw_rate_deg;
+  } else {
+    double c, s;
+    cosSinDeg(yaw_deg_, c, s);
+    const Vec3 target = position_ + Vec3{e.forward_m * c, e.forward_m * s, e.up_m};
+    const double duration = std::max(std::abs(e.forward_m) / config_.horizontal_speed,
+                                      std::abs(e.up_m) / config_.vertical_speed);
+    const MoveCheck check = collision_.checkMove(position_, target);
+    if (check.free) {
+      position_ = target;
+      sim_time_ += duration;
+      if (!inBounds(position_)) reason = EndReason::OutOfBounds;
+    } else {
+      position_ = check.reached;
+      sim_time_ += duration * check.fraction;
+      contact = check.contact;
+      reason = EndReason::Collision;
+    }
+  }
+  if (reason == EndReason::None && index >= max_steps_) reason = EndReason::StepLimit;
+
+  StepRecord r = recordHere(index, action);
+  r.collided = contact.has_value();
+  r.contact = std::move(contact);
+  r.done = reason != EndReason::None;
+  r.reason = reason;
+  records_.push_back(std::move(r));
+  return records_.back();
+}
+
+}  // namespace fsd::sim

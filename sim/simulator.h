@@ -1,0 +1,98 @@
+// The UAV simulator: pose, motion by the 8 primitives, simulated clock, collisions (swept
+// sphere, ground included), bounds and step limit, and the step records of DESIGN.md. It owns
+// the collision world, the occupancy map and the clearance index of one world, and lends its
+// motion check, clearance and depth to the planner and the safety shield. No GL.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "sim/actions.h"
+#include "sim/clearance.h"
+#include "sim/collision_world.h"
+#include "sim/episode.h"
+#include "sim/occupancy.h"
+#include "sim/step_record.h"
+#include "worlds/camera.h"
+#include "worlds/world.h"
+
+namespace fsd::sim {
+
+struct SimulatorConfig {
+  double uav_radius = 0.5;
+  double horizontal_speed = 3;  // m/s
+  double vertical_speed = 2;    // m/s
+  double yaw_rate_deg = 45;     // deg/s
+  double contact_margin = 0.05;  // a blocked move stops this far before the contact
+  double octree_resolution = 1;  // m
+  // depth() at the current pose: 64 x 64, the camera's other defaults.
+  worlds::CameraConfig camera{64, 64};
+};
+
+class Simulator {
+ public:
+  using Config = SimulatorConfig;
+
+  explicit Simulator(worlds::World world, Config config = {});
+  ~Simulator();
+  Simulator(const Simulator&) = delete;
+  Simulator& operator=(const Simulator&) = delete;
+
+  const Config& config() const { return config_; }
+  const worlds::World& world() const { return world_; }
+  const std::vector<worlds::Primitive>& primitives() const { return clearance_.primitives(); }
+
+  // Starts an episode: its start pose, goal and step limit. Returns step 0, which is already
+  // done (collision) when the start overlaps a building or the ground, or out_of_bounds.
+  const StepRecord& reset(const Episode& episode);
+  const StepRecord& reset(const FilePose& start, std::optional<Goal> goal = std::nullopt,
+                          int max_steps = kDefaultMaxSteps);
+
+  // Executes one action; after the end it throws fsd::Error (callers count ignored actions).
+  const StepRecord& step(Action action);
+  // The clock also runs while the UAV hovers waiting for a decision.
+  void addHoverTime(double seconds);
+
+  bool done() const { return !records_.empty() && records_.back().done; }
+  const std::vector<StepRecord>& records() const { return records_; }
+  const StepRecord& last() const { return records_.back(); }
+  // The current pose (yaw in radians) for cameras.
+  worlds::Pose pose() const;
+  const std::optional<Goal>& goal() const { return goal_; }
+  double simTime() const { return sim_time_; }
+
+  // Queries for planners and shields; none changes the episode.
+  MoveCheck checkMove(worlds::Vec3 from, worlds::Vec3 to) const {
+    return collision_.checkMove(from, to);
+  }
+  double clearance(worlds::Vec3 p) const { return clearance_.clearance(p); }
+  bool inBounds(worlds::Vec3 p) const;
+  DepthImage castDepthImage(const worlds::Pose& pose, const worlds::CameraConfig& camera) const {
+    return occupancy_.castDepthImage(pose, camera);
+  }
+  // Depth at the current pose with the configured camera.
+  DepthImage depth() const { return castDepthImage(pose(), config_.camera); }
+
+  const CollisionWorld& collisionWorld() const { return collision_; }
+  const OccupancyMap& occupancy() const { return occupancy_; }
+  const ClearanceIndex& clearanceIndex() const { return clearance_; }
+
+ private:
+  StepRecord recordHere(int step, std::optional<Action> action) const;
+
+  Config config_;
+  worlds::World world_;
+  ClearanceIndex clearance_;
+  CollisionWorld collision_;
+  OccupancyMap occupancy_;
+
+  worlds::Vec3 position_;
+  double yaw_deg_ = 0;
+  double sim_time_ = 0;
+  int max_steps_ = kDefaultMaxSteps;
+  std::optional<Goal> goal_;
+  std::vector<StepRecord> records_;
+};
+
+}  // namespace fsd::sim

@@ -1,0 +1,46 @@
+// The step record of DESIGN.md: one per waypoint, step 0 being the start (action null). The
+// simulator fills everything but decision_ms and vlsf_version, which a policy runner sets.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "sim/actions.h"
+#include "worlds/vec.h"
+
+namespace fsd::sim {
+
+enum class EndReason { None, Stop, Collision, StepLimit, OutOfBounds };
+// "stop", "collision", "step_limit", "out_of_bounds"; nullptr for None (JSON null).
+const char* endReasonName(EndReason r);
+
+struct Contact {
+  worlds::Vec3 point;
+  worlds::Vec3 normal;   // away from the obstacle, towards the UAV
+  std::string building;  // the building's id, or "ground"
+};
+
+struct StepRecord {
+  int step = 0;
+  std::optional<Action> action;  // none for step 0
+  worlds::Vec3 position;
+  double yaw_deg = 0;            // wrapped to (-180, 180]
+  double altitude_m = 0;         // above the ground plane z = 0
+  bool collided = false;
+  std::optional<Contact> contact;
+  std::optional<double> clearance_m;  // none in a world without buildings
+  double sim_time_s = 0;
+  bool done = false;
+  EndReason reason = EndReason::None;
+  std::optional<double> decision_ms;
+  std::optional<long long> vlsf_version;
+};
+
+// One compact JSON object, fields in the order of DESIGN.md; lengths rounded to the micrometre
+// and times to the microsecond so that records read well and the same steps give the same bytes.
+std::string stepRecordJson(const StepRecord& record);
+
+// The rounding stepRecordJson applies, for other writers (trajectory, metrics) to share.
+double roundForFile(double value, double quantum = 1e-6);
+
+}  // namespace fsd::sim

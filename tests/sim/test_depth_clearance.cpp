@@ -1,0 +1,137 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "sim/clearance.h"
+#include "sim/occupancy.h"
+#include "sim_test_worlds.h"
+#include "worlds/camera.h"
+#include "worlds/geometry.h"
+
+using namespace fsd::sim;
+using fsd::worlds::Camera;
+using fsd::worlds::CameraConfig;
+using fsd::worlds::Pose;
+using fsd::worlds::Vec3;
+
+namespace {
+CameraConfig cam(int size, double pitch) {
+  CameraConfig c;
+  c.width = c.height = size;
+  c.pitch_deg = pitch;
+  return c;
+}
+// The exact depth of one pixel: the nearest primitive or the ground, capped at max_range.
+double exactDepth(const std::vector<fsd::worlds::Primitive>& prims, Vec3 o, Vec3 r, double max_range) {
+  double best = max_range;
+  if (r.z < 0) best = std::min(best, o.z / -r.z);
+  for (const auto& p : prims) {
+    if (auto t = fsd::worlds::intersectRay(p, o, r, best)) best = std::min(best, *t);
+  }
+  return best;
+}
+}  // namespace
+
+TEST_CASE("a box at a known distance gives its depth at the centre pixel", "[sim][depth]") {
+  const auto prims = fsd::worlds::decompose(fsd::test::testCity());
+  const OccupancyMap map(prims);
+  const Pose pose{{30, 0, 10}, 0};  // looking +x at the block's face x = 40
+  const auto img = map.castDepthImage(pose, cam(64, 0));
+  CHECK(img.at(32, 32) == Approx(10).margin(1.0));
+  CHECK(img.at(31, 31) == Approx(10).margin(1.0));
+  // The raw voxel depth, without refinement, is also within a voxel.
+  OccupancyMap::Config raw;
+  raw.refine_hits = false;
+  const OccupancyMap coarse(prims, raw);
+  CHECK(coarse.castDepthImage(pose, cam(64, 0)).at(32, 32) == Approx(10).margin(1.0));
+}
+
+TEST_CASE("the ground fills the lower rows at their analytic depth; above the horizon is max_range",
+          "[sim][depth]") {
+  const auto prims = fsd::worlds::decompose(fsd::test::testCity());
+  const OccupancyMap map(prims);
+  const Pose pose{{-60, -60, 12}, fsd::worlds::degToRad(-135)};  // looking away from everything
+  const CameraConfig c = cam(64, -10);
+  const Camera camera(c);
+  const auto img = map.castDepthImage(pose, c);
+  int ground = 0, sky = 0;
+  for (int v = 0; v < 64; ++v) {
+    for (int u = 0; u < 64; u += 7) {
+      const Vec3 r = camera.pixelRay(pose, u, v);
+      const double d = r.z < 0 ? 12 / -r.z : std::numeric_limits<double>::infinity();
+      if (d < c.max_range) {
+        CHECK(img.at(u, v) == Approx(d).epsilon(1e-5));
+        ++ground;
+      } else {
+        CHECK(img.at(u, v) == static_cast<float>(c.max_range));
+        ++sky;
+      }
+    }
+  }
+  CHECK(ground > 100);
+  CHECK(sky > 100);
+  // The bottom row is ground, the top row sky.
+  CHECK(img.at(0, 63) < 30);
+  CHECK(img.at(32, 0) == 100.0f);
+}
+
+TEST_CASE("depth: at least 95 % of the pixels (99 % here) within a voxel of the exact distance",
+          "[sim][depth]") {
+  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto prims = fsd::worlds::decompose(world);
+  const ClearanceIndex clear(prims);
+  for (bool refine : {true, false}) {
+    OccupancyMap::Config config;
+    config.refine_hits = refine;
+    const OccupancyMap map(prims, config);
+    const CameraConfig c = cam(32, -10);
+    const Camera camera(c);
+    std::mt19937_64 rng(5);
+    auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+    int total = 0, close = 0;
+    for (int shot = 0; shot < 12;) {
+      const Vec3 p{-120 + 240 * uniform(), -120 + 240 * uniform(), 3 + 50 * uniform()};
+      if (clear.clearance(p) < 1.0) continue;
+      ++shot;
+      const Pose pose{p, uniform() * 6.283185307179586};
+      const auto img = map.castDepthImage(pose, c);
+      for (int v = 0; v < c.height; ++v) {
+        for (int u = 0; u < c.width; ++u) {
+          const double exact = exactDepth(prims, p, camera.pixelRay(pose, u, v), c.max_range);
+          ++total;
+          close += std::abs(img.at(u, v) - exact) <= 1.0;
+        }
+      }
+    }
+    INFO("refine " << refine << ": " << close << " of " << total << " within a voxel");
+    // Refined hits are exact; the raw voxel-face depth (the option off) is reported, not held
+    // to the bound.
+    if (refine) CHECK(close >= 0.99 * total);
+    if (!refine) CHECK(close >= 0.85 * total);
+  }
+}
+
+TEST_CASE("clearance is the exact distance to the nearest primitive, ground excluded", "[sim][clearance]") {
+  const ClearanceIndex idx(fsd::worlds::decompose(fsd::test::testCity()));
+  CHECK(idx.clearance({30, 0, 10}) == Approx(10));            // the block's face x = 40
+  CHECK(idx.clearance({35, 15, 25}) == Approx(std::sqrt(75.0)));  // its corner (40, 10, 20)
+  CHECK(idx.clearance({50, 0, 5}) == 0);                       // inside
+  CHECK(idx.clearance({0, 40, 70}) == Approx(10));             // above the tower
+  CHECK(idx.clearance({-300, 0, 1}) == Approx(std::hypot(300.0, 40.0) - 0.5));  // the tower
+  CHECK(std::isinf(ClearanceIndex(std::vector<fsd::worlds::Primitive>{}).clearance({0, 0, 0})));
+
+  // Against brute force, in and far outside the city.
+  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto prims = fsd::worlds::decompose(world);
+  const ClearanceIndex demo(prims);
+  std::mt19937_64 rng(3);
+  auto uniform = [&] { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };
+  for (int i = 0; i < 500; ++i) {
+    const Vec3 p{-400 + 800 * uniform(), -400 + 800 * uniform(), 100 * uniform()};
+    double brute = std::numeric_limits<double>::infinity();
+    for (const auto& q : prims) brute = std::min(brute, fsd::worlds::distance(q, p));
+    CHECK(demo.clearance(p) == Approx(brute).margin(1e-9));
+  }
+}
