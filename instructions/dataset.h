@@ -1,0 +1,93 @@
+// The navigation data set: `fsdvln dataset build|stats|verify`. A build makes N episodes over
+// the given worlds on several threads (each episode seeded from (seed, index), so thread timing
+// never changes a byte), splits them into train / val_seen / val_unseen (the unseen style's
+// worlds never reach training), builds the vocabulary from train, and writes everything into a
+// temporary folder that is renamed into place. Verify replays every reference through the
+// simulator configured as the manifest says; stats gives the paper's Figure 3 and more.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "instructions/episode_builder.h"
+#include "sim/simulator.h"
+#include "worlds/words.h"
+
+namespace fsd::instructions {
+
+inline constexpr const char* kManifestSchema = "fsdvln.manifest/1";
+inline constexpr const char* kDatasetTool = "fsdvln 0.1.0";
+inline constexpr const char* kSplitNames[3] = {"train", "val_seen", "val_unseen"};
+
+struct DatasetConfig {
+  std::vector<std::string> worlds;  // world files
+  long long episodes = 1000;        // in all splits together
+  std::uint64_t seed = 0;
+  worlds::Style unseen_style = worlds::Style::Harbor;
+  double val_seen_fraction = 0.1;
+  double val_unseen_fraction = 0.1;
+  int threads = 2;
+  bool force = false;               // replace an existing output folder
+  std::string out;
+  EpisodeConfig episode;
+  sim::Simulator::Config simulator;
+};
+
+// Called now and then from the building threads' coordinator (never concurrently).
+using ProgressFn = std::function<void(long long done, long long total)>;
+
+struct DatasetSummary {
+  long long counts[3] = {0, 0, 0};  // per split, in kSplitNames order
+  std::size_t vocab_size = 0;
+  BuildCounters counters;
+  std::vector<std::string> warnings;
+};
+
+// Throws fsd::Error (one line) for bad inputs: no worlds, an unreadable world, an existing
+// folder without `force`, no world left for training, a world where no episode can be made.
+DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress = nullptr);
+
+struct SplitVerification {
+  std::string split;
+  long long episodes = 0, successes = 0, collisions = 0, mismatches = 0;
+  long long failed = 0;  // episodes that did not succeed, collided or mismatched
+  double max_position_error_m = 0, max_yaw_error_deg = 0;
+  std::vector<std::string> failures;  // "episode_id: what went wrong", the first few
+};
+
+// Replays every reference of one split (or all splits present) with the manifest's simulator.
+std::vector<SplitVerification> verifyDataset(const std::string& dir,
+                                             const std::optional<std::string>& split,
+                                             int threads = 2, const ProgressFn& progress = nullptr);
+std::string verificationText(const std::vector<SplitVerification>& splits);
+
+struct Histogram {
+  double bin_width = 1, first_bin = 0;
+  // Bins (lo, hi] instead of [lo, hi): lengths are sums of 3 m moves and sit on bin edges, and a
+  // 150 m path belongs with the 140-150 m bar.
+  bool right_closed = false;
+  std::vector<long long> counts;
+};
+
+struct DatasetStatistics {
+  long long episodes = 0;
+  std::vector<std::pair<std::string, long long>> split_counts;
+  Histogram path_length_m, action_count, instruction_words;
+  double mean_length_m = 0, mean_actions = 0, mean_words = 0;
+  double within_50_150 = 0, within_20_50 = 0, with_turn = 0;  // fractions
+  std::size_t vocab_size = 0;
+  long long train_tokens = 0;
+  double val_oov_rate = 0;      // tokens of val splits that encode as <unk>
+  double distinct_instructions = 0;  // fraction of unique texts
+  std::vector<std::pair<std::string, long long>> action_totals;
+};
+
+DatasetStatistics datasetStatistics(const std::string& dir);
+std::string statisticsText(const DatasetStatistics& s);
+// The Figure 3 panels (trajectory length, action count) and instruction length, as a PNG.
+void writeStatisticsPng(const DatasetStatistics& s, const std::string& path);
+
+}  // namespace fsd::instructions

@@ -1,0 +1,31 @@
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "instructions/dataset.h"
+#include "tools/command.h"
+
+namespace {
+
+void setupDatasetStats(CLI::App& parent) {
+  struct Args {
+    std::string dir, png;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = parent.add_subcommand(
+      "stats", "Trajectory-length and action-count histograms (the paper's Figure 3), instruction and "
+               "vocabulary statistics");
+  cmd->add_option("DIR", args->dir, "data set folder (from dataset build)")->required();
+  cmd->add_option("--out", args->png, "also draw the histograms into this PNG");
+  cmd->callback([args] {
+    const auto s = fsd::instructions::datasetStatistics(args->dir);
+    std::cout << fsd::instructions::statisticsText(s) << std::flush;
+    if (!args->png.empty()) {
+      fsd::instructions::writeStatisticsPng(s, args->png);
+      fsd::tools::printLine("wrote " + args->png);
+    }
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("dataset", 20, setupDatasetStats);
