@@ -1,0 +1,194 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+
+#include "agent/runtime/environment.h"
+#include "agent/runtime/fly_session.h"
+#include "agent/runtime/play.h"
+#include "agent/runtime/scenario.h"
+#include "render/gl_context.h"
+#include "render/scene_renderer.h"
+#include "worlds/error.h"
+#include "worlds/files.h"
+#include "worlds/world_json.h"
+
+using namespace fsd;
+using namespace fsd::agent;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string source(const std::string& rel) { return std::string(FSDVLN_SOURCE_DIR) + "/" + rel; }
+
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name) {
+    static int n = 0;
+    path = fs::temp_directory_path() /
+           ("fsdvln-" + name + "-" + std::to_string(getpid()) + "-" + std::to_string(n++));
+    fs::remove_all(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+// Every file of a dump, relative path -> bytes.
+std::map<std::string, std::string> dumpFiles(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = readTextFile(e.path());
+  }
+  return files;
+}
+
+PlayReport play(const std::string& scenario, const fs::path& out) {
+  PlayOptions o;
+  o.out_dir = out.string();
+  return playScenario(loadScenario(source(scenario)), o);
+}
+
+}  // namespace
+
+TEST_CASE("every shipped scenario plays into a complete dump, twice the same bytes", "[gl][play]") {
+  for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor", "figure4",
+                           "collision"}) {
+    INFO(name);
+    const std::string scenario = std::string("scenarios/") + name + ".json";
+    TempDir a(name), b(name);
+    const PlayReport ra = play(scenario, a.path);
+    play(scenario, b.path);
+    const auto fa = dumpFiles(a.path), fb = dumpFiles(b.path);
+    CHECK(fa == fb);
+    const int steps = ra.steps;
+    for (int i = 0; i <= steps; ++i) {
+      char n[16];
+      std::snprintf(n, sizeof n, "%04d.png", i);
+      CHECK(fa.count(std::string("frames/") + n) == 1);
+      CHECK(fa.count(std::string("depth/") + n) == 1);
+      CHECK(fa.count(std::string("depth_mm/") + n) == 1);
+    }
+    CHECK(fa.count("trajectory.json") == 1);
+    CHECK(fa.count("topdown.png") == 1);
+    CHECK(fa.count("montage.png") == 1);
+    const bool collision = std::string(name) == "collision";
+    CHECK(fa.count("metrics.json") == (collision ? 0u : 1u));
+    if (!collision) {
+      CHECK(ra.reason == sim::EndReason::Stop);
+      REQUIRE(ra.metrics);
+      CHECK(ra.metrics->success);
+    }
+  }
+}
+
+TEST_CASE("the collision scenario stops at the contact and names what it hit", "[gl][play]") {
+  TempDir out("collision");
+  const PlayReport r = play("scenarios/collision.json", out.path);
+  CHECK(r.reason == sim::EndReason::Collision);
+  REQUIRE(r.contact);
+  CHECK(r.contact->building == "c01");
+  CHECK(r.summary.find("collision with c01 (the tall red cylindrical tower)") != std::string::npos);
+  // The UAV stops short of the tower's surface (x = 19 on its axis line), never inside.
+  CHECK(r.contact->point.x == Approx(19).margin(0.05));
+  CHECK(r.steps < 6);
+}
+
+TEST_CASE("an existing dump is refused unless forced, and a failed play leaves nothing",
+          "[gl][play]") {
+  TempDir out("exists");
+  fs::create_directories(out.path);
+  { std::ofstream(out.path / "keep.txt") << "mine"; }
+  CHECK_THROWS_AS(play("scenarios/collision.json", out.path), Error);
+  CHECK(fs::exists(out.path / "keep.txt"));
+  PlayOptions o;
+  o.out_dir = out.path.string();
+  o.force = true;
+  playScenario(loadScenario(source("scenarios/collision.json")), o);
+  CHECK_FALSE(fs::exists(out.path / "keep.txt"));
+  CHECK(fs::exists(out.path / "trajectory.json"));
+
+  TempDir bad("bad");
+  const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1", "world": "missing.json",
+      "start": {"position": [0, 0, 10]}, "script": ["stop"]})",
+                                   (bad.path.parent_path() / "s.json").string());
+  o.out_dir = bad.path.string();
+  o.force = false;
+  CHECK_THROWS_AS(playScenario(s, o), Error);
+  CHECK_FALSE(fs::exists(bad.path));
+  for (const auto& e : fs::directory_iterator(bad.path.parent_path())) {
+    CHECK(e.path().filename().string().find(bad.path.filename().string() + ".partial") ==
+          std::string::npos);
+  }
+}
+
+TEST_CASE("a flight piped through fly and saved replays under play to the same trajectory",
+          "[gl][play][fly]") {
+  TempDir dir("fly");
+  fs::create_directories(dir.path);
+  FlyConfig cfg;
+  cfg.world_file = source("worlds/examples/demo.json");
+  cfg.start = {{0, -110, 2}, 90};
+  cfg.out_dir = (dir.path / "pictures").string();
+  FlySession session(worlds::loadWorld(cfg.world_file), cfg);
+  const std::string scenario = (dir.path / "flight.json").string();
+  std::istringstream in("r\nr\nr\nW\nW\nbogus\nundo\nW\na\nw\nstatus\nsnap\ndepth\nmap\nsave " +
+                        scenario + "\nquit\n");
+  std::ostringstream out;
+  CHECK(session.run(in, out) == 0);
+  const std::string text = out.str();
+  CHECK(text.find("error: unknown command 'bogus' (type help)") != std::string::npos);
+  CHECK(text.find("undid forward_9") != std::string::npos);
+  CHECK(fs::exists(dir.path / "pictures" / "snap_0007.png"));
+  CHECK(fs::exists(dir.path / "pictures" / "depth_0007.png"));
+  CHECK(fs::exists(dir.path / "pictures" / "map_0007.png"));
+  REQUIRE(fs::exists(scenario));
+
+  PlayOptions o;
+  o.out_dir = (dir.path / "replay").string();
+  playScenario(loadScenario(scenario), o);
+  const std::string traj = readTextFile((dir.path / "replay" / "trajectory.json").string());
+  // The flight's last pose (after 3 ascents, 2 x 9 m, a left turn and 3 m) is where play ends.
+  CHECK(traj.find("\"position\":[-1.5,-89.401924,11.0]") != std::string::npos);
+  CHECK(session.actions().size() == 7);
+}
+
+TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in every example "
+          "world", "[gl][integration]") {
+  auto context = render::GlContext::create();
+  for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor"}) {
+    INFO(name);
+    const worlds::World world = worlds::loadWorld(source(std::string("worlds/examples/") + name + ".json"));
+    EnvironmentConfig cfg;
+    cfg.camera.width = 64;
+    cfg.camera.height = 64;
+    sim::Simulator simulator(world, cfg.sim);
+    render::SceneRenderer renderer(world);
+    const worlds::Camera camera(cfg.camera);
+    int both = 0, agree = 0;
+    const sim::FilePose start = defaultFlyStart(world);
+    for (int k = 0; k < 4; ++k) {
+      worlds::Pose pose;
+      pose.position = start.position;
+      pose.position.z = 20 + 5 * k;
+      pose.yaw = worlds::degToRad(start.yaw_deg + 90 * k);
+      const render::Frame frame = renderer.render(camera, pose, true);
+      const sim::DepthImage ray = simulator.castDepthImage(pose, cfg.camera);
+      const double maxRange = cfg.camera.max_range;
+      for (int v = 0; v < 64; ++v) {
+        for (int u = 0; u < 64; ++u) {
+          const double g = frame.depth.at<float>(v, u);
+          const double r = ray.at(u, v);
+          if (g >= maxRange - 1e-3 || r >= maxRange - 1e-3) continue;
+          ++both;
+          agree += std::abs(g - r) <= simulator.config().octree_resolution ? 1 : 0;
+        }
+      }
+    }
+    REQUIRE(both > 1000);
+    CHECK(double(agree) / both >= 0.95);
+  }
+}

@@ -1,0 +1,77 @@
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "run_command.h"
+
+using fsd::test::countLines;
+using fsd::test::runFsdvln;
+using fsd::test::sourcePath;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path tempPath(const std::string& name) {
+  return fs::temp_directory_path() / ("fsdvln-cli-" + name + "-" + std::to_string(getpid()));
+}
+}  // namespace
+
+TEST_CASE("play writes a dump and says how the run ended", "[cli][gl]") {
+  const fs::path out = tempPath("play");
+  fs::remove_all(out);
+  const auto r = runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " +
+                           out.string());
+  REQUIRE(r.exit_code == 0);
+  CHECK(countLines(r.out) == 1);
+  CHECK(r.out.rfind("play: 4 steps, collision with c01 (the tall red cylindrical tower); dump in ", 0) == 0);
+  CHECK(fs::exists(out / "trajectory.json"));
+  CHECK(fs::exists(out / "frames" / "0004.png"));
+  // A second run into the same folder is refused, and leaves the first alone.
+  const auto again = runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " +
+                               out.string());
+  CHECK(again.exit_code == 1);
+  CHECK(countLines(again.err) == 1);
+  CHECK(again.err.find("use --force") != std::string::npos);
+  CHECK(fs::exists(out / "trajectory.json"));
+  fs::remove_all(out);
+}
+
+TEST_CASE("play: bad scenarios and flags are one-line errors with nothing written", "[cli]") {
+  const fs::path out = tempPath("bad");
+  fs::remove_all(out);
+  const fs::path scenario = tempPath("bad-scenario.json");
+  std::ofstream(scenario) << R"({"schema": "fsdvln.scenario/1", "world": "nowhere.json",
+      "start": {"position": [0, 0, 10]}, "script": ["forward_9", "fly"]})";
+  const auto r = runFsdvln("play " + scenario.string() + " --out " + out.string());
+  CHECK(r.exit_code == 1);
+  CHECK(countLines(r.err) == 1);
+  CHECK(r.err.find(": /script/1: expected one of stop, forward_3") != std::string::npos);
+  CHECK_FALSE(fs::exists(out));
+  const auto conv = runFsdvln("play " + sourcePath("scenarios/demo.json") + " --out " +
+                              out.string() + " --metrics nasa");
+  CHECK(conv.exit_code == 1);
+  CHECK(countLines(conv.err) == 1);
+  CHECK_FALSE(fs::exists(out));
+  fs::remove(scenario);
+}
+
+TEST_CASE("fly reads commands from a pipe and keeps going after a bad one", "[cli]") {
+  const fs::path pictures = tempPath("fly");
+  const auto r = runFsdvln("fly --world " + sourcePath("worlds/examples/demo.json") +
+                               " --start 0,-110,2,90 --out " + pictures.string(),
+                           "r\nW\njump\nstatus\nforward_9 now\nquit\n");
+  CHECK(r.exit_code == 0);
+  CHECK(r.out.find("step 1 ascend: (0.0, -110.0, 5.0)") != std::string::npos);
+  CHECK(r.out.find("step 2 forward_9: (0.0, -101.0, 5.0)") != std::string::npos);
+  CHECK(r.out.find("error: unknown command 'jump' (type help)") != std::string::npos);
+  CHECK(r.out.find("error: 'forward_9' takes no argument") != std::string::npos);
+  CHECK(r.out.find("pose (0.0, -101.0, 5.0)") != std::string::npos);
+  CHECK(r.out.find("bye") != std::string::npos);
+  const auto bad = runFsdvln("fly --world " + sourcePath("worlds/examples/demo.json") +
+                             " --start 0,-110", "quit\n");
+  CHECK(bad.exit_code == 1);
+  CHECK(bad.err == "fsdvln: error: --start: expected x,y,z,yaw_deg (4 numbers separated by ','), "
+                   "got '0,-110'\n");
+  fs::remove_all(pictures);
+}
