@@ -2,37 +2,15 @@
 // the summary line (DESIGN.md).
 #include <CLI/CLI.hpp>
 
-#include <cmath>
-#include <cstdlib>
 #include <memory>
 
 #include "sim/script_run.h"
 #include "tools/command.h"
+#include "tools/parse_args.h"
 #include "worlds/error.h"
 #include "worlds/world_json.h"
 
 namespace {
-
-std::vector<double> parseNumbers(const std::string& flag, const std::string& text,
-                                 std::size_t count, const std::string& what) {
-  std::vector<double> out;
-  std::size_t begin = 0;
-  while (begin <= text.size()) {
-    const std::size_t comma = std::min(text.find(',', begin), text.size());
-    const std::string item = text.substr(begin, comma - begin);
-    char* end = nullptr;
-    const double v = item.empty() ? NAN : std::strtod(item.c_str(), &end);
-    if (item.empty() || *end != '\0' || !std::isfinite(v)) out.clear(), begin = text.size() + 1;
-    else out.push_back(v);
-    begin = comma + 1;
-    if (comma == text.size()) break;
-  }
-  if (out.size() != count) {
-    throw fsd::Error(flag + ": expected " + what + " (" + std::to_string(count) +
-                     " comma-separated numbers), got '" + text + "'");
-  }
-  return out;
-}
 
 void setupSimRun(CLI::App& parent) {
   struct Args {
@@ -67,8 +45,7 @@ void setupSimRun(CLI::App& parent) {
 
     sim::FilePose start;
     if (!a->start.empty()) {
-      const auto s = parseNumbers("--start", a->start, 4, "x,y,z,yaw_deg");
-      start = {{s[0], s[1], s[2]}, s[3]};
+      start = fsd::tools::parsePose("--start", a->start);
     } else if (episode) {
       start = episode->start;
     } else {
@@ -87,7 +64,7 @@ void setupSimRun(CLI::App& parent) {
     std::optional<sim::MetricsInput> metrics;
     if (episode) metrics = sim::metricsInput(*episode);
     if (!a->goal.empty()) {
-      const auto g = parseNumbers("--goal", a->goal, 3, "x,y,z");
+      const auto g = fsd::tools::parseNumberList("--goal", a->goal, 3, "x,y,z");
       if (!metrics) metrics = sim::MetricsInput{};
       metrics->goal = {{g[0], g[1], g[2]}, a->radius};
     } else if (metrics && radius->count() > 0) {
