@@ -188,7 +188,7 @@ std::string scenarioToJson(const Scenario& s) {
     doc["dump"] = {{"frames", s.dump.frames}, {"depth", s.dump.depth}, {"video", s.dump.video}};
   }
   json::putExtras(doc, s.extras);
-  return doc.dump(2) + "\n";
+  return json::dumpReadable(doc);
 }
 
 void saveScenario(const Scenario& s, const std::string& path) {

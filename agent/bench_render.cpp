@@ -1,0 +1,133 @@
+#include "agent/bench_render.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+
+#include "render/gl_context.h"
+#include "render/scene_renderer.h"
+#include "worlds/error.h"
+#include "worlds/world_json.h"
+
+namespace fsd::agent {
+namespace {
+
+struct BenchWorld {
+  std::string name;
+  worlds::World world;
+};
+
+std::string examplesDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("FSDVLN_EXAMPLES")) return env;
+  for (const char* dir : {"worlds/examples", "../worlds/examples", "../../worlds/examples"}) {
+    if (fs::exists(fs::path(dir) / "demo.json")) return dir;
+  }
+  return "worlds/examples";
+}
+
+std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick) {
+  namespace fs = std::filesystem;
+  std::vector<BenchWorld> out;
+  if (!files.empty()) {
+    for (const std::string& f : files)
+      out.push_back({fs::path(f).stem().string(), worlds::loadWorld(f)});
+    return out;
+  }
+  const fs::path dir = examplesDir();
+  std::vector<std::string> names = {"demo"};
+  for (worlds::Style style : worlds::kAllStyles) names.emplace_back(worlds::toString(style));
+  for (const std::string& name : names) {
+    const fs::path file = dir / (name + ".json");
+    if (fs::exists(file)) out.push_back({name, worlds::loadWorld(file.string())});
+  }
+  if (out.empty()) {
+    throw Error("bench render: no worlds: expected " + (dir / "demo.json").string() +
+                " (set FSDVLN_EXAMPLES or pass --world FILE)");
+  }
+  if (quick) out.resize(1);
+  return out;
+}
+
+// A loop through the city at rooftop height, looking ahead along it and swaying a little, so
+// that every frame sees a different part of the world.
+worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
+  const double cx = 0.5 * (b.min.x + b.max.x), cy = 0.5 * (b.min.y + b.max.y);
+  const double r = 0.3 * std::min(b.max.x - b.min.x, b.max.y - b.min.y);
+  const double a = 2 * worlds::kPi * i / frames;
+  const double sway = 0.35 * std::sin(3 * a);
+  return {{cx + r * std::cos(a), cy + r * std::sin(a), 25.0 + 10.0 * std::sin(2 * a)},
+          a + worlds::kPi / 2 + sway};
+}
+
+}  // namespace
+
+std::vector<BenchResult> benchRender(const BenchOptions& options,
+                                     const std::vector<std::string>& world_files) {
+  const std::vector<BenchWorld> list = benchWorlds(world_files, options.quick);
+  const int repeats = options.repeatsOr(7);
+  const int frames = options.quick ? 30 : 300;
+  const int threads = render::llvmpipeThreads();
+  auto context = render::GlContext::create();
+
+  std::vector<BenchResult> results;
+  std::vector<int> sizes = {224, 512};
+  if (options.quick) sizes.resize(1);
+  for (const BenchWorld& bw : list) {
+    std::vector<double> upload;
+    for (int r = 0; r < (options.quick ? 1 : 3); ++r) {
+      render::SceneRenderer probe(bw.world);
+      upload.push_back(probe.uploadMs());
+    }
+    render::SceneRenderer renderer(bw.world);
+    const auto common = [&] {
+      return std::vector<BenchParam>{
+          param("world", bw.name), param("buildings", static_cast<int>(bw.world.buildings.size())),
+          param("lp_threads", threads)};
+    };
+    for (int size : sizes) {
+      worlds::CameraConfig cc;
+      cc.width = size;
+      cc.height = size;
+      const worlds::Camera camera(cc);
+      cv::Mat rgb;
+      renderer.render(camera, flightPose(bw.world.bounds, 0, frames), rgb);  // warm-up
+      // Alternating the two measures spreads a changing machine load over both.
+      std::vector<double> with_read, draw_only, cpu_ms;
+      for (int r = 0; r < repeats; ++r) {
+        const std::clock_t c0 = std::clock();
+        for (double ms : timeRepeats(1, [&] {
+               for (int i = 0; i < frames; ++i) {
+                 renderer.render(camera, flightPose(bw.world.bounds, i, frames), rgb);
+               }
+             })) {
+          with_read.push_back(1000.0 * frames / ms);
+        }
+        // Process CPU time, every llvmpipe thread included: the cost of a frame whatever else
+        // the machine is doing (wall-clock figures drop when other jobs share the cores).
+        cpu_ms.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / frames);
+        for (double ms : timeRepeats(1, [&] {
+               for (int i = 0; i < frames; ++i) {
+                 renderer.drawOnly(camera, flightPose(bw.world.bounds, i, frames));
+               }
+             })) {
+          draw_only.push_back(1000.0 * frames / ms);
+        }
+      }
+      auto params = common();
+      params.push_back({"size", "[" + std::to_string(size) + "," + std::to_string(size) + "]"});
+      params.push_back(param("frames", frames));
+      results.push_back({"render.fps", median(with_read), "frames/s", repeats, params});
+      results.push_back({"render.draw_fps", median(draw_only), "frames/s", repeats, params});
+      results.push_back({"render.cpu_ms_per_frame", median(cpu_ms), "ms", repeats, params});
+    }
+    results.push_back(
+        {"render.upload_ms", median(upload), "ms", static_cast<int>(upload.size()), common()});
+    results.push_back({"render.triangles", static_cast<double>(renderer.triangleCount()),
+                       "triangles", 1, common()});
+  }
+  return results;
+}
+
+}  // namespace fsd::agent

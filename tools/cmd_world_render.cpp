@@ -1,0 +1,69 @@
+// `fsdvln world render`: one first-person frame of a world (and its GL depth) as PNG.
+#include <CLI/CLI.hpp>
+#include <cmath>
+
+#include "render/gl_context.h"
+#include "render/image_io.h"
+#include "render/scene_renderer.h"
+#include "tools/command.h"
+#include "tools/parse_args.h"
+#include "worlds/error.h"
+#include "worlds/world_json.h"
+
+namespace {
+
+void setupWorldRender(CLI::App& parent) {
+  struct Args {
+    std::string world, pose, size = "224x224", out, depth, depth_mm;
+    double pitch = -10, fov = 90, max_range = 100;
+    bool no_fog = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = parent.add_subcommand(
+      "render", "Render one first-person RGB frame of a world (OSMesa, no display needed)");
+  cmd->add_option("--world", args->world, "world file (fsdvln.world/1)")->required();
+  cmd->add_option("--pose", args->pose, "camera position and heading: x,y,z,yaw_deg")->required();
+  cmd->add_option("--pitch", args->pitch, "pitch in degrees, negative looks down (default -10)");
+  cmd->add_option("--fov", args->fov, "horizontal field of view in degrees (default 90)");
+  cmd->add_option("--size", args->size, "image size WxH (default 224x224)");
+  cmd->add_option("--max-range", args->max_range, "depth: farthest range in metres (default 100)");
+  cmd->add_flag("--no-fog", args->no_fog, "draw without distance fog");
+  cmd->add_option("--out", args->out, "RGB frame, PNG")->required();
+  cmd->add_option("--depth", args->depth, "also write GL depth, colour-mapped for people, PNG");
+  cmd->add_option("--depth-mm", args->depth_mm, "also write GL depth as 16-bit millimetres, PNG");
+  cmd->callback([args] {
+    const auto pose = fsd::tools::parsePose("--pose", args->pose);
+    const auto size = fsd::tools::parseNumberList("--size", args->size, 2, "WxH", 'x');
+    if (size[0] < 1 || size[1] < 1 || size[0] > 8192 || size[1] > 8192 ||
+        size[0] != std::floor(size[0]) || size[1] != std::floor(size[1])) {
+      throw fsd::Error("--size: expected whole numbers from 1 to 8192, got '" + args->size + "'");
+    }
+    fsd::worlds::CameraConfig cc;
+    cc.width = static_cast<int>(size[0]);
+    cc.height = static_cast<int>(size[1]);
+    cc.fov_deg = args->fov;
+    cc.pitch_deg = args->pitch;
+    cc.max_range = args->max_range;
+    const fsd::worlds::Camera camera(cc);
+    const auto world = fsd::worlds::loadWorld(args->world);
+
+    auto context = fsd::render::GlContext::create();
+    fsd::render::SceneRendererConfig rc;
+    if (args->no_fog) rc.fog_distance_m = 0;
+    fsd::render::SceneRenderer renderer(world, rc);
+    const bool want_depth = !args->depth.empty() || !args->depth_mm.empty();
+    const fsd::worlds::Pose p{pose.position, fsd::worlds::degToRad(pose.yaw_deg)};
+    const fsd::render::Frame frame = renderer.render(camera, p, want_depth);
+    fsd::render::writePng(args->out, frame.rgb);
+    if (!args->depth.empty()) {
+      fsd::render::writePng(args->depth, fsd::render::colorizeDepth(frame.depth, cc.max_range));
+    }
+    if (!args->depth_mm.empty()) {
+      fsd::render::writePng(args->depth_mm, fsd::render::depthToMillimetres(frame.depth));
+    }
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("world", 40, setupWorldRender);
