@@ -201,10 +201,10 @@ struct SceneRenderer::Impl {
     glBindRenderbuffer(GL_RENDERBUFFER, color_rb);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
     glBindRenderbuffer(GL_RENDERBUFFER, depth_rb);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, w, h);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_rb);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       throw Error("render: cannot make a " + std::to_string(w) + "x" + std::to_string(h) +
                   " framebuffer");
@@ -245,7 +245,8 @@ struct SceneRenderer::Impl {
     glClearColor(static_cast<float>(kHaze.x), static_cast<float>(kHaze.y),
                  static_cast<float>(kHaze.z), 1);
     glClearDepth(1.0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glClearStencil(0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthMask(GL_TRUE);
     glDepthFunc(GL_LESS);
@@ -286,12 +287,18 @@ struct SceneRenderer::Impl {
     for (const auto& [d2, c] : visible)
       drawRange(c->first_index + c->facade_count, c->index_count - c->facade_count);
 
-    // Streets lie on the ground: pull them towards the eye so that they win the depth test.
-    glEnable(GL_POLYGON_OFFSET_FILL);
-    glPolygonOffset(-1.0f, -2.0f);
+    // Streets lie in the ground's plane. A polygon offset would let them win the depth test
+    // but shifts their depth by metres at grazing angles, so the stencil decides instead: the
+    // streets mark the pixels they cover, and the ground fills only the others. Both keep
+    // their true depth, which the depth read-back and sim/'s ray casts must agree on.
+    glEnable(GL_STENCIL_TEST);
+    glStencilFunc(GL_ALWAYS, 1, 0xFF);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     drawRange(mesh.streets.first_index, mesh.streets.index_count);
-    glDisable(GL_POLYGON_OFFSET_FILL);
+    glStencilFunc(GL_NOTEQUAL, 1, 0xFF);
+    glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     drawRange(mesh.ground.first_index, mesh.ground.index_count);
+    glDisable(GL_STENCIL_TEST);
 
     // The sky where nothing was drawn.
     const worlds::Camera::Axes axes = camera.axes(pose);
