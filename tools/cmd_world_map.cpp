@@ -1,8 +1,10 @@
 // `fsdvln world map`: a world seen from above, as PNG (footprints, streets, landmark labels,
-// scale bar, north arrow). Episode overlays come with playback (render/top_down_map.h).
+// scale bar, north arrow); with --episode, the episode's reference path, start and goal.
 #include <CLI/CLI.hpp>
 
+#include "agent/runtime/run_pictures.h"
 #include "render/image_io.h"
+#include "sim/episode.h"
 #include "render/top_down_map.h"
 #include "tools/command.h"
 #include "worlds/world_json.h"
@@ -11,8 +13,8 @@ namespace {
 
 void setupWorldMap(CLI::App& parent) {
   struct Args {
-    std::string world, out;
-    int size = 1024;
+    std::string world, out, episode;
+    int size = 1024, index = 0;
     bool no_labels = false;
   };
   auto args = std::make_shared<Args>();
@@ -23,8 +25,17 @@ void setupWorldMap(CLI::App& parent) {
   cmd->add_option("--size", args->size, "the longer side in pixels (default 1024)")
       ->check(CLI::Range(64, 16384));
   cmd->add_flag("--no-labels", args->no_labels, "leave out the landmark labels");
+  cmd->add_option("--episode", args->episode,
+                  "episode file (fsdvln.episode/1): draw its reference path, start and goal");
+  cmd->add_option("--index", args->index, "0-based episode index in --episode (default 0)")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([args] {
     const auto world = fsd::worlds::loadWorld(args->world);
+    if (!args->episode.empty()) {
+      const auto episode = fsd::sim::loadEpisode(args->episode, args->index);
+      fsd::render::writePng(args->out, fsd::agent::drawEpisodeMap(world, episode, args->size));
+      return;
+    }
     fsd::render::MapConfig config;
     config.size_px = args->size;
     config.labels = !args->no_labels;

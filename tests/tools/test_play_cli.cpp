@@ -75,3 +75,18 @@ TEST_CASE("fly reads commands from a pipe and keeps going after a bad one", "[cl
                    "got '0,-110'\n");
   fs::remove_all(pictures);
 }
+
+TEST_CASE("world map --episode draws the episode's map; a bad index is one line", "[cli]") {
+  const fs::path png = tempPath("episode-map.png");
+  const std::string base = "world map --world " + sourcePath("scenarios/figure4_world.json") +
+                           " --episode " + sourcePath("scenarios/figure4.jsonl");
+  const auto r = runFsdvln(base + " --index 0 --out " + png.string());
+  CHECK(r.exit_code == 0);
+  CHECK(fs::file_size(png) > 1000);
+  fs::remove(png);
+  const auto bad = runFsdvln(base + " --index 3 --out " + png.string());
+  CHECK(bad.exit_code == 1);
+  CHECK(countLines(bad.err) == 1);
+  CHECK(bad.err.find("got 3") != std::string::npos);
+  CHECK_FALSE(fs::exists(png));
+}
