@@ -14,6 +14,8 @@ option(FSDVLN_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(FSDVLN_TESTS "Build the Catch2 test executables" ON)
 
 add_compile_options(-Wall -Wextra)
+# One version for the command's --version and the data set manifests.
+add_compile_definitions(FSDVLN_VERSION="${PROJECT_VERSION}")
 if(FSDVLN_WERROR)
   add_compile_options(-Werror)
 endif()

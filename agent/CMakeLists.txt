@@ -5,3 +5,5 @@ fsd_add_module(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/agent/nn/"
 if(FSDVLN_NATIVE)
   target_compile_definitions(agent PRIVATE FSDVLN_NATIVE_BUILD)
 endif()
+# The bench suites fall back on the source tree's example worlds.
+target_compile_definitions(agent PRIVATE FSDVLN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
+#include "worlds/error.h"
 #include "worlds/json_reader.h"
+#include "worlds/world_json.h"
 
 namespace fsd::agent {
 
@@ -36,6 +40,40 @@ std::vector<double> timeRepeats(int repeats, const std::function<void()>& work) 
     ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
   return ms;
+}
+
+namespace {
+std::string examplesDir() {
+  namespace fs = std::filesystem;
+  if (const char* env = std::getenv("FSDVLN_EXAMPLES")) return env;
+  for (const char* dir : {"worlds/examples", "../worlds/examples", "../../worlds/examples"}) {
+    if (fs::exists(fs::path(dir) / "demo.json")) return dir;
+  }
+  return FSDVLN_SOURCE_DIR "/worlds/examples";
+}
+}  // namespace
+
+std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick,
+                                    const std::string& suite) {
+  namespace fs = std::filesystem;
+  std::vector<BenchWorld> out;
+  if (!files.empty()) {
+    for (const std::string& f : files) out.push_back({fs::path(f).stem().string(), worlds::loadWorld(f)});
+    return out;
+  }
+  const fs::path dir = examplesDir();
+  std::vector<std::string> names = {"demo"};
+  for (worlds::Style style : worlds::kAllStyles) names.emplace_back(worlds::toString(style));
+  for (const std::string& name : names) {
+    const fs::path file = dir / (name + ".json");
+    if (fs::exists(file)) out.push_back({name, worlds::loadWorld(file.string())});
+    if (quick && !out.empty()) break;
+  }
+  if (out.empty()) {
+    throw Error("bench " + suite + ": no worlds: expected " + (dir / "demo.json").string() +
+                " (set FSDVLN_EXAMPLES or pass --world FILE)");
+  }
+  return out;
 }
 
 namespace {

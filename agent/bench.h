@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include "worlds/world.h"
+
 namespace fsd::agent {
 
 struct BenchParam {
@@ -40,6 +42,17 @@ double median(std::vector<double> values);
 
 // Runs `work` `repeats` times and returns each run's wall time in milliseconds.
 std::vector<double> timeRepeats(int repeats, const std::function<void()>& work);
+
+struct BenchWorld {
+  std::string name;  // "demo", "downtown", ... or a file's stem
+  worlds::World world;
+};
+
+// The worlds a suite measures: `files` when given, else the shipped examples (demo and one per
+// style) from $FSDVLN_EXAMPLES, ./worlds/examples (or a parent's), or the source tree; only the
+// first with `quick`. Throws fsd::Error naming `suite` when there are none.
+std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick,
+                                    const std::string& suite);
 
 // `fsdvln.bench/1`: {schema, build {native, compiler}, results: [...]}, ending in a newline.
 std::string benchJson(const std::vector<BenchResult>& results);

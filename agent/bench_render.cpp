@@ -13,43 +13,6 @@
 namespace fsd::agent {
 namespace {
 
-struct BenchWorld {
-  std::string name;
-  worlds::World world;
-};
-
-std::string examplesDir() {
-  namespace fs = std::filesystem;
-  if (const char* env = std::getenv("FSDVLN_EXAMPLES")) return env;
-  for (const char* dir : {"worlds/examples", "../worlds/examples", "../../worlds/examples"}) {
-    if (fs::exists(fs::path(dir) / "demo.json")) return dir;
-  }
-  return "worlds/examples";
-}
-
-std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick) {
-  namespace fs = std::filesystem;
-  std::vector<BenchWorld> out;
-  if (!files.empty()) {
-    for (const std::string& f : files)
-      out.push_back({fs::path(f).stem().string(), worlds::loadWorld(f)});
-    return out;
-  }
-  const fs::path dir = examplesDir();
-  std::vector<std::string> names = {"demo"};
-  for (worlds::Style style : worlds::kAllStyles) names.emplace_back(worlds::toString(style));
-  for (const std::string& name : names) {
-    const fs::path file = dir / (name + ".json");
-    if (fs::exists(file)) out.push_back({name, worlds::loadWorld(file.string())});
-  }
-  if (out.empty()) {
-    throw Error("bench render: no worlds: expected " + (dir / "demo.json").string() +
-                " (set FSDVLN_EXAMPLES or pass --world FILE)");
-  }
-  if (quick) out.resize(1);
-  return out;
-}
-
 // A loop through the city at rooftop height, looking ahead along it and swaying a little, so
 // that every frame sees a different part of the world.
 worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
@@ -65,7 +28,7 @@ worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
 
 std::vector<BenchResult> benchRender(const BenchOptions& options,
                                      const std::vector<std::string>& world_files) {
-  const std::vector<BenchWorld> list = benchWorlds(world_files, options.quick);
+  const std::vector<BenchWorld> list = benchWorlds(world_files, options.quick, "render");
   const int repeats = options.repeatsOr(7);
   const int frames = options.quick ? 30 : 300;
   const int threads = render::llvmpipeThreads();

@@ -12,42 +12,6 @@ namespace fsd::agent {
 
 namespace {
 
-struct BenchWorld {
-  std::string name;
-  worlds::World world;
-};
-
-std::string examplesDir() {
-  namespace fs = std::filesystem;
-  if (const char* env = std::getenv("FSDVLN_EXAMPLES")) return env;
-  for (const char* dir : {"worlds/examples", "../worlds/examples", "../../worlds/examples"}) {
-    if (fs::exists(fs::path(dir) / "demo.json")) return dir;
-  }
-  return "worlds/examples";
-}
-
-std::vector<BenchWorld> benchWorlds(bool quick) {
-  namespace fs = std::filesystem;
-  std::vector<BenchWorld> out;
-  const fs::path dir = examplesDir();
-  if (fs::exists(dir / "demo.json")) out.push_back({"demo", worlds::loadWorld((dir / "demo.json").string())});
-  if (quick && !out.empty()) return out;
-  for (worlds::Style style : worlds::kAllStyles) {
-    const std::string name(worlds::toString(style));
-    const fs::path file = dir / (name + ".json");
-    if (fs::exists(file)) {
-      out.push_back({name, worlds::loadWorld(file.string())});
-    } else {
-      worlds::GeneratorConfig config;
-      config.style = style;
-      config.seed = 1;
-      out.push_back({name + " (generated)", worlds::generateWorld(config)});
-    }
-    if (quick) break;
-  }
-  return out;
-}
-
 // Uniform in [0, 1) from the raw 64 bits: byte-stable across standard libraries.
 double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
@@ -74,7 +38,7 @@ std::vector<BenchParam> worldParams(const BenchWorld& w) {
 std::vector<BenchResult> benchSim(const BenchOptions& options) {
   const int repeats = options.repeatsOr(11);
   std::vector<BenchResult> results;
-  for (const BenchWorld& w : benchWorlds(options.quick)) {
+  for (const BenchWorld& w : benchWorlds({}, options.quick, "sim")) {
     const auto primitives = worlds::decompose(w.world);
     sim::Simulator simulator(w.world);
     auto params = worldParams(w);

@@ -19,7 +19,7 @@
 namespace fsd::instructions {
 
 inline constexpr const char* kManifestSchema = "fsdvln.manifest/1";
-inline constexpr const char* kDatasetTool = "fsdvln 0.1.0";
+inline constexpr const char* kDatasetTool = "fsdvln " FSDVLN_VERSION;
 inline constexpr const char* kSplitNames[3] = {"train", "val_seen", "val_unseen"};
 
 struct DatasetConfig {

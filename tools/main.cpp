@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
   using namespace fsd::tools;
   CLI::App app{"fsdvln: an aerial vision-language-navigation simulator and fast-slow agent"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "fsdvln 0.1.0");
+  app.set_version_flag("--version", "fsdvln " FSDVLN_VERSION);
 
   auto entries = registry();
   std::stable_sort(entries.begin(), entries.end(), [](const Registered& a, const Registered& b) {
