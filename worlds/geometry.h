@@ -3,7 +3,7 @@
 // oriented box, a Z-cylinder, a sphere, or a convex frustum (rectangular or round, a cone or a
 // ridge when its top shrinks to a point or a line) — in world coordinates, with exact
 // point-distance, point-inside and ray-intersection queries. The decomposition of each shape is
-// documented in docs/geometry.md.
+// documented in the README, "Geometry".
 #pragma once
 
 #include <optional>
@@ -49,7 +49,7 @@ struct Aabb {
   Vec3 min, max;
 };
 
-// Proportions of the decomposition that the file format does not carry (docs/geometry.md).
+// Proportions of the decomposition that the file format does not carry (the README, "Geometry").
 // Pagoda storey: body footprint = this x the storey's eaves (the roof's bottom face).
 inline constexpr double kPagodaBodyScale = 0.8;
 // Pagoda storey: the fraction of the storey's height taken by its flared roof.

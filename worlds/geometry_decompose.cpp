@@ -1,4 +1,4 @@
-// Shape -> primitives (the table in docs/geometry.md). Every shape fills its footprint
+// Shape -> primitives (the table in the README, "Geometry"). Every shape fills its footprint
 // (worlds/footprint.h) from z = 0 up to exactly `height`.
 #include <algorithm>
 #include <cmath>

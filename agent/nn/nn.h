@@ -2,7 +2,7 @@
 // safetensors model files — that the slow and fast systems are built from. Including this
 // header gives the whole core; each part can also be included on its own.
 //
-// Conventions (docs/nn.md): activations are column-major [features x tokens] (tensor.h);
+// Conventions (README, "Neural core"): activations are column-major [features x tokens] (tensor.h);
 // a batch is per-sample blocks of columns (Layout); parameters are row-major PyTorch-shaped
 // tensors with PyTorch-style names (param.h); every layer is a template instantiated for float
 // (training, inference) and double (gradient checks).

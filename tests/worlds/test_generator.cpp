@@ -44,7 +44,7 @@ const std::vector<std::pair<std::string, World>>& cities() {
   return all;
 }
 
-// The words that only harbor cities use (docs/generator.md).
+// The words that only harbor cities use (the README, "Generating cities").
 const std::vector<std::string> kHarborOnlyTags = {"crane", "lighthouse", "quay", "warehouse"};
 
 bool usesHarborWords(const World& w) {
