@@ -53,7 +53,7 @@ std::string examplesDir() {
 }
 }  // namespace
 
-std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick,
+std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
                                     const std::string& suite) {
   namespace fs = std::filesystem;
   std::vector<BenchWorld> out;

@@ -51,7 +51,7 @@ struct BenchWorld {
 // The worlds a suite measures: `files` when given, else the shipped examples (demo and one per
 // style) from $FSDVLN_EXAMPLES, ./worlds/examples (or a parent's), or the source tree; only the
 // first with `quick`. Throws fsd::Error naming `suite` when there are none.
-std::vector<BenchWorld> benchWorlds(const std::vector<std::string>& files, bool quick,
+std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
                                     const std::string& suite);
 
 // `fsdvln.bench/1`: {schema, build {native, compiler}, results: [...]}, ending in a newline.

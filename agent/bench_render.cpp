@@ -28,7 +28,7 @@ worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
 
 std::vector<BenchResult> benchRender(const BenchOptions& options,
                                      const std::vector<std::string>& world_files) {
-  const std::vector<BenchWorld> list = benchWorlds(world_files, options.quick, "render");
+  const std::vector<BenchWorld> list = exampleBenchWorlds(world_files, options.quick, "render");
   const int repeats = options.repeatsOr(7);
   const int frames = options.quick ? 30 : 300;
   const int threads = render::llvmpipeThreads();

@@ -38,7 +38,7 @@ std::vector<BenchParam> worldParams(const BenchWorld& w) {
 std::vector<BenchResult> benchSim(const BenchOptions& options) {
   const int repeats = options.repeatsOr(11);
   std::vector<BenchResult> results;
-  for (const BenchWorld& w : benchWorlds({}, options.quick, "sim")) {
+  for (const BenchWorld& w : exampleBenchWorlds({}, options.quick, "sim")) {
     const auto primitives = worlds::decompose(w.world);
     sim::Simulator simulator(w.world);
     auto params = worldParams(w);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "agent/runtime/environment.h"
 #include "agent/runtime/fly_session.h"
@@ -191,4 +192,23 @@ TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in e
     REQUIRE(both > 1000);
     CHECK(double(agree) / both >= 0.95);
   }
+}
+
+TEST_CASE("--video writes an MP4 with one frame per step", "[gl][play]") {
+  TempDir out("video");
+  PlayOptions o;
+  o.out_dir = out.path.string();
+  o.video = true;
+  const PlayReport r = playScenario(loadScenario(source("scenarios/collision.json")), o);
+  const fs::path video = out.path / "video.mp4";
+  REQUIRE(fs::exists(video));
+  cv::VideoCapture cap(video.string());
+  REQUIRE(cap.isOpened());
+  int frames = 0;
+  cv::Mat f;
+  while (cap.read(f)) {
+    CHECK(f.cols == 224);
+    ++frames;
+  }
+  CHECK(frames == r.steps + 1);
 }
