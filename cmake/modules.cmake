@@ -21,7 +21,9 @@ endfunction()
 
 # fsd_add_module_tests(NAME <label> DIR <tests folder> LIBS <targets...> [EXCLUDE <regex>]
 #                      [NEEDS_BINARY])   NEEDS_BINARY: the tests run the built fsdvln
-# One Catch2 executable per module. Tests tagged [gl] get the CTest label `gl` so that they can
+# One Catch2 executable per module. `--warn NoTests` makes a CTest entry fail when its name does
+# not select the Catch test it stands for (a name with `;` or a leading `-` would otherwise pass
+# silently without running anything). Tests tagged [gl] get the CTest label `gl` so that they can
 # be run alone (ctest -L gl) or skipped (ctest -LE gl); both sets run in CI.
 function(fsd_add_module_tests)
   cmake_parse_arguments(T "NEEDS_BINARY" "NAME;DIR;EXCLUDE" "LIBS" ${ARGN})
@@ -42,7 +44,7 @@ function(fsd_add_module_tests)
     add_dependencies(${_exe} fsdvln)
   endif()
   catch_discover_tests(${_exe} TEST_SPEC "~[gl]" TEST_PREFIX "${T_NAME}: "
-    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
   catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
-    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} PROPERTIES LABELS gl)
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests PROPERTIES LABELS gl)
 endfunction()

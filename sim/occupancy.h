@@ -6,7 +6,6 @@
 
 #include <cstddef>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +26,8 @@ struct OccupancyConfig {
   // Refine each octree hit with the exact primitives near it, so that depth is exact where a
   // primitive is hit and off by at most a voxel elsewhere; off gives the raw voxel-face depth.
   bool refine_hits = true;
+  // Threads per depth image (rows split among them; the image is the same whatever the count).
+  int threads = 1;
 };
 
 class OccupancyMap {
@@ -40,7 +41,7 @@ class OccupancyMap {
 
   const Config& config() const { return config_; }
   std::size_t occupiedLeaves() const;
-  std::size_t memoryBytes() const;  // the tree's own estimate
+  std::size_t memoryBytes() const;  // the tree's own estimate plus the ray-skipping grids
 
   // Depth along the camera's axis for every pixel (thread-safe: castRay is const).
   DepthImage castDepthImage(const worlds::Pose& pose, const worlds::CameraConfig& camera) const;
@@ -53,9 +54,6 @@ class OccupancyMap {
   void writeBinary(const std::string& path) const;
 
  private:
-  std::optional<double> castSegment(worlds::Vec3 origin, worlds::Vec3 ray, double t_a,
-                                    double t_b, double limit) const;
-
   struct Impl;
   Config config_;
   std::unique_ptr<Impl> impl_;

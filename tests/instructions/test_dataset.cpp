@@ -164,7 +164,7 @@ TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]"
   }
 }
 
-TEST_CASE("--force replaces an existing data set", "[dataset]") {
+TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]") {
   const std::string out = test::tempDir("dataset-force");
   fs::create_directories(out);
   std::ofstream(out + "/stale.txt") << "old";

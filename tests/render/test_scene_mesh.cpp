@@ -22,7 +22,7 @@ TEST_CASE("every shipped world fits the renderer's triangle budget", "[render]")
   }
 }
 
-TEST_CASE("a box gives walls, a roof and no bottom; windows ride on its wall vertices",
+TEST_CASE("a box gives walls, a roof and no bottom, windows ride on its wall vertices",
           "[render]") {
   const worlds::World world = worlds::parseWorld(R"({"schema": "fsdvln.world/1", "buildings": [
       {"id": "a", "shape": "box", "center": [0, 0], "size": [14, 7], "height": 21,

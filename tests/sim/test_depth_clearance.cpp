@@ -48,7 +48,7 @@ TEST_CASE("a box at a known distance gives its depth at the centre pixel", "[sim
   CHECK(coarse.castDepthImage(pose, cam(64, 0)).at(32, 32) == Approx(10).margin(1.0));
 }
 
-TEST_CASE("the ground fills the lower rows at their analytic depth; above the horizon is max_range",
+TEST_CASE("the ground fills the lower rows at their analytic depth, above the horizon is max_range",
           "[sim][depth]") {
   const auto prims = fsd::worlds::decompose(fsd::test::testCity());
   const OccupancyMap map(prims);
@@ -134,4 +134,58 @@ TEST_CASE("clearance is the exact distance to the nearest primitive, ground excl
     for (const auto& q : prims) brute = std::min(brute, fsd::worlds::distance(q, p));
     CHECK(demo.clearance(p) == Approx(brute).margin(1e-9));
   }
+}
+
+TEST_CASE("depth: no ray passes through a primitive, however it grazes an edge or a thin wall",
+          "[sim][depth]") {
+  // A yawed box, a 0.3 m wall, a thin trunk-like cylinder and a sphere, each approached by
+  // rays that skim their edges (the camera sweeps across their silhouettes).
+  fsd::worlds::Primitive box;
+  box.center = {20.3, 0.2, 10};
+  box.half = {4, 6, 10};
+  box.yaw = 0.4;
+  fsd::worlds::Primitive wall;
+  wall.center = {0.45, 25, 8};
+  wall.half = {12, 0.15, 8};
+  fsd::worlds::Primitive trunk;
+  trunk.kind = fsd::worlds::PrimitiveKind::Cylinder;
+  trunk.center = {-18.2, -3.7, 5};
+  trunk.radius = 0.2;
+  trunk.half_height = 5;
+  fsd::worlds::Primitive ball;
+  ball.kind = fsd::worlds::PrimitiveKind::Sphere;
+  ball.center = {-5.5, -22.25, 9};
+  ball.radius = 3.3;
+  const std::vector<fsd::worlds::Primitive> prims{box, wall, trunk, ball};
+  const OccupancyMap map(prims);
+  const CameraConfig c = cam(96, 0);
+  const Camera camera(c);
+  int hits = 0;
+  for (int shot = 0; shot < 24; ++shot) {
+    const Pose pose{{0.37, -0.61, 2 + 0.7 * shot}, fsd::worlds::degToRad(15.0 * shot)};
+    const auto img = map.castDepthImage(pose, c);
+    for (int v = 0; v < c.height; ++v) {
+      for (int u = 0; u < c.width; ++u) {
+        const double exact = exactDepth(prims, pose.position, camera.pixelRay(pose, u, v), c.max_range);
+        hits += exact < c.max_range;
+        INFO("shot " << shot << " pixel " << u << "," << v << " exact " << exact);
+        // Never deeper than the exact surface (a leak would read what lies behind it).
+        REQUIRE(img.at(u, v) <= exact + 1e-3);
+        CHECK(img.at(u, v) >= exact - 1.0);
+      }
+    }
+  }
+  CHECK(hits > 10000);
+}
+
+TEST_CASE("depth: the same image whatever the number of threads", "[sim][depth]") {
+  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto prims = fsd::worlds::decompose(world);
+  OccupancyMap::Config two;
+  two.threads = 2;
+  const OccupancyMap serial(prims), parallel(prims, two);
+  const Pose pose{{-20, -50, 15}, fsd::worlds::degToRad(70)};
+  const auto a = serial.castDepthImage(pose, cam(48, -10));
+  const auto b = parallel.castDepthImage(pose, cam(48, -10));
+  CHECK(a.depth == b.depth);
 }

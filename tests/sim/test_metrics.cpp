@@ -124,7 +124,7 @@ TEST_CASE("a collision is never a success, in any convention", "[sim][metrics]")
   CHECK_THROWS_WITH(parseConvention("vlnce"), Catch::Contains("valid: textbook, aerialvln"));
 }
 
-TEST_CASE("aggregates are means; metrics.json has DESIGN.md's fields", "[sim][metrics]") {
+TEST_CASE("aggregates are means, metrics.json has DESIGN.md's fields", "[sim][metrics]") {
   const auto ok = computeMetrics(flight(), input());
   const auto bad = computeMetrics(flight(EndReason::Collision, true), input());
   const auto a = aggregate({ok, bad});

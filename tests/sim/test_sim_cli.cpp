@@ -22,7 +22,7 @@ TEST_CASE("sim run prints a step record per waypoint, then the summary line", "[
         std::string::npos);
 }
 
-TEST_CASE("sim run: a collision still exits 0; bad input is a one-line error", "[sim][cli]") {
+TEST_CASE("sim run: a collision still exits 0, bad input is a one-line error", "[sim][cli]") {
   const std::string world = " --world " + sourcePath("worlds/examples/demo.json");
   const auto hit = runFsdvln("sim run" + world + " --start -25,5,10,90 --actions forward_9,forward_9,stop");
   CHECK(hit.exit_code == 0);

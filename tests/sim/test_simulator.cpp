@@ -47,7 +47,7 @@ TEST_CASE("actions move the UAV by their effect and take simulated time", "[sim]
   CHECK_THROWS_AS(sim.step(Action::Forward3), fsd::Error);
 }
 
-TEST_CASE("yaw wraps to (-180, 180]", "[sim][simulator]") {
+TEST_CASE("yaw wraps to -180 (exclusive) .. 180 (inclusive)", "[sim][simulator]") {
   Simulator sim(fsd::test::testCity());
   sim.reset(FilePose{{-20, -20, 10}, 180});
   CHECK(sim.last().yaw_deg == 180);
@@ -108,7 +108,7 @@ TEST_CASE("the step limit and the bounds end an episode", "[sim][simulator]") {
   CHECK(sim.reset(FilePose{{500, 0, 10}, 0}).reason == EndReason::OutOfBounds);
 }
 
-TEST_CASE("the same steps give the same bytes; later actions are counted as ignored", "[sim][simulator]") {
+TEST_CASE("the same steps give the same bytes, later actions are counted as ignored", "[sim][simulator]") {
   const std::vector<Action> actions = {Action::Forward9, Action::TurnLeft, Action::Forward6,
                                        Action::Ascend,   Action::TurnRight, Action::Forward9,
                                        Action::Forward9, Action::Forward9, Action::Stop,

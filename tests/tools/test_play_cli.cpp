@@ -76,7 +76,7 @@ TEST_CASE("fly reads commands from a pipe and keeps going after a bad one", "[cl
   fs::remove_all(pictures);
 }
 
-TEST_CASE("world map --episode draws the episode's map; a bad index is one line", "[cli]") {
+TEST_CASE("world map --episode draws the episode's map, a bad index is one line", "[cli]") {
   const fs::path png = tempPath("episode-map.png");
   const std::string base = "world map --world " + sourcePath("scenarios/figure4_world.json") +
                            " --episode " + sourcePath("scenarios/figure4.jsonl");

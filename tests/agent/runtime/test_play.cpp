@@ -194,7 +194,7 @@ TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in e
   }
 }
 
-TEST_CASE("--video writes an MP4 with one frame per step", "[gl][play]") {
+TEST_CASE("play with --video writes an MP4 with one frame per step", "[gl][play]") {
   TempDir out("video");
   PlayOptions o;
   o.out_dir = out.path.string();
