@@ -86,8 +86,30 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
           simulator.castDepthImage(pose, camera);
         }
       });
-      results.push_back({"sim.depth_ms", median(depth_ms) / images, "ms", repeats,
-                         withParam(param("size", std::to_string(size) + "x" + std::to_string(size)))});
+      auto depthParams = withParam(param("size", std::to_string(size) + "x" + std::to_string(size)));
+      depthParams.push_back(param("threads", 1));
+      results.push_back({"sim.depth_ms", median(depth_ms) / images, "ms", repeats, depthParams});
+    }
+    {
+      // The same 64 x 64 images with rows split over two threads (OccupancyConfig::threads):
+      // the image is identical; whether it is faster depends on what else the cores are doing.
+      sim::OccupancyConfig two;
+      two.resolution_m = simulator.config().octree_resolution;
+      two.threads = 2;
+      const sim::OccupancyMap map2(simulator.primitives(), two);
+      worlds::CameraConfig camera;
+      camera.width = camera.height = 64;
+      const std::size_t images = 50;
+      std::mt19937_64 rng2(11);
+      const auto depth_ms = timeRepeats(repeats, [&] {
+        for (std::size_t i = 0; i < images; ++i) {
+          const worlds::Pose pose{points[i % points.size()], uniform(rng2) * 2 * worlds::kPi};
+          map2.castDepthImage(pose, camera);
+        }
+      });
+      auto depthParams = withParam(param("size", "64x64"));
+      depthParams.push_back(param("threads", 2));
+      results.push_back({"sim.depth_ms", median(depth_ms) / images, "ms", repeats, depthParams});
     }
 
     double sink = 0;
