@@ -6,6 +6,7 @@
 
 #include "worlds/describe.h"
 #include "worlds/json_reader.h"
+#include "worlds/text.h"
 
 namespace fsd::worlds {
 namespace {
@@ -15,12 +16,6 @@ std::map<Shape, int> shapeCounts(const World& w) {
   for (Shape s : kAllShapes) counts[s] = 0;
   for (const Building& b : w.buildings) ++counts[b.shape];
   return counts;
-}
-
-std::string num(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
 }
 
 double tallest(const World& w) {
@@ -39,10 +34,10 @@ std::string worldInfoText(const World& w, const std::string& file) {
            (w.seed ? ", seed " + std::to_string(*w.seed) : "") + "\n";
   }
   const Bounds& b = w.bounds;
-  out += "bounds     x [" + num(b.min.x) + ", " + num(b.max.x) + "]  y [" + num(b.min.y) + ", " +
-         num(b.max.y) + "]  z [" + num(b.min.z) + ", " + num(b.max.z) + "] m" +
+  out += "bounds     x [" + fixed(b.min.x) + ", " + fixed(b.max.x) + "]  y [" + fixed(b.min.y) + ", " +
+         fixed(b.max.y) + "]  z [" + fixed(b.min.z) + ", " + fixed(b.max.z) + "] m" +
          (w.bounds_given ? "" : " (default)") + "\n";
-  out += "buildings  " + std::to_string(w.buildings.size()) + ", tallest " + num(tallest(w)) +
+  out += "buildings  " + std::to_string(w.buildings.size()) + ", tallest " + fixed(tallest(w)) +
          " m\n";
   for (const auto& [shape, n] : shapeCounts(w)) {
     if (n == 0) continue;
@@ -56,7 +51,7 @@ std::string worldInfoText(const World& w, const std::string& file) {
   out += "landmarks  " + std::to_string(landmarks) + "\n";
   for (const Building& bd : w.buildings) {
     if (!bd.isLandmark()) continue;
-    out += "  " + bd.id + " at (" + num(bd.center.x) + ", " + num(bd.center.y) + "): " +
+    out += "  " + bd.id + " at (" + fixed(bd.center.x) + ", " + fixed(bd.center.y) + "): " +
            describe(bd) + "\n";
   }
   return out;

@@ -16,18 +16,13 @@
 #include "worlds/describe.h"
 #include "worlds/error.h"
 #include "worlds/geometry.h"
+#include "worlds/text.h"
 
 namespace fsd::agent {
 namespace {
 
-std::string fmt(double v, int decimals = 1) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-
 std::string fmtPos(const worlds::Vec3& p) {
-  return "(" + fmt(p.x) + ", " + fmt(p.y) + ", " + fmt(p.z) + ")";
+  return "(" + fixed(p.x) + ", " + fixed(p.y) + ", " + fixed(p.z) + ")";
 }
 
 std::string trim(const std::string& s) {
@@ -109,7 +104,7 @@ std::string FlySession::banner() {
   std::string out = "fsdvln fly: " + config_.world_file + ", " +
                     std::to_string(env_.world().buildings.size()) +
                     " buildings. Type help for the keys.\n";
-  out += "start " + fmtPos(r.position) + " yaw " + fmt(r.yaw_deg) + "\n";
+  out += "start " + fmtPos(r.position) + " yaw " + fixed(r.yaw_deg) + "\n";
   if (r.done) out += moveReport(r);
   return out;
 }
@@ -117,9 +112,9 @@ std::string FlySession::banner() {
 std::string FlySession::moveReport(const sim::StepRecord& r) const {
   std::string out = "step " + std::to_string(r.step) +
                     (r.action ? std::string(" ") + sim::actionName(*r.action) : std::string()) +
-                    ": " + fmtPos(r.position) + " yaw " + fmt(r.yaw_deg) + ", altitude " +
-                    fmt(r.altitude_m) + " m, clearance " +
-                    (r.clearance_m ? fmt(*r.clearance_m) + " m" : std::string("-")) + "\n";
+                    ": " + fmtPos(r.position) + " yaw " + fixed(r.yaw_deg) + ", altitude " +
+                    fixed(r.altitude_m) + " m, clearance " +
+                    (r.clearance_m ? fixed(*r.clearance_m) + " m" : std::string("-")) + "\n";
   if (r.collided && r.contact) {
     const worlds::Building* b = env_.world().find(r.contact->building);
     out += "collision: hit " +
@@ -129,18 +124,18 @@ std::string FlySession::moveReport(const sim::StepRecord& r) const {
     out += std::string("the flight has ended: ") + sim::endReasonName(r.reason) +
            " (undo to go back)\n";
   } else if (r.clearance_m && *r.clearance_m < config_.clearance_warning_m) {
-    out += "warning: clearance " + fmt(*r.clearance_m) + " m, under " +
-           fmt(config_.clearance_warning_m) + " m\n";
+    out += "warning: clearance " + fixed(*r.clearance_m) + " m, under " +
+           fixed(config_.clearance_warning_m) + " m\n";
   }
   return out;
 }
 
 std::string FlySession::statusText() const {
   const sim::StepRecord& r = env_.sim().last();
-  std::string out = "pose " + fmtPos(r.position) + " yaw " + fmt(r.yaw_deg) + ", altitude " +
-                    fmt(r.altitude_m) + " m, clearance " +
-                    (r.clearance_m ? fmt(*r.clearance_m) + " m" : std::string("-")) + ", step " +
-                    std::to_string(r.step) + ", sim time " + fmt(r.sim_time_s) + " s\n";
+  std::string out = "pose " + fmtPos(r.position) + " yaw " + fixed(r.yaw_deg) + ", altitude " +
+                    fixed(r.altitude_m) + " m, clearance " +
+                    (r.clearance_m ? fixed(*r.clearance_m) + " m" : std::string("-")) + ", step " +
+                    std::to_string(r.step) + ", sim time " + fixed(r.sim_time_s) + " s\n";
   // The nearest buildings by exact distance to their primitives.
   const auto& prims = env_.sim().primitives();
   std::vector<std::pair<double, int>> nearest;
@@ -154,7 +149,7 @@ std::string FlySession::statusText() const {
   const std::size_t n = std::min<std::size_t>(3, nearest.size());
   for (std::size_t i = 0; i < n; ++i) {
     const worlds::Building& b = env_.world().buildings[nearest[i].second];
-    out += "  " + b.id + " " + fmt(nearest[i].first) + " m " +
+    out += "  " + b.id + " " + fixed(nearest[i].first) + " m " +
            compass(b.center.x - r.position.x, b.center.y - r.position.y) + ": " +
            worlds::describe(b) + "\n";
   }

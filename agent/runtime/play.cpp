@@ -9,19 +9,10 @@
 #include "worlds/describe.h"
 #include "worlds/error.h"
 #include "worlds/generator.h"
+#include "worlds/text.h"
 #include "worlds/world_json.h"
 
 namespace fsd::agent {
-namespace {
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.1f", v);
-  return buf;
-}
-
-}  // namespace
-
 PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
   std::optional<sim::Episode> episode;
   if (scenario.episode) episode = sim::loadEpisode(scenario.episode->file_path, scenario.episode->index);
@@ -86,7 +77,7 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
       const sim::StepRecord& r = v.record;
       options.progress("step " + std::to_string(r.step) + "/" + std::to_string(spec.max_steps) +
                        " " + (r.action ? sim::actionName(*r.action) : "start") + " (" +
-                       fmt(r.position.x) + ", " + fmt(r.position.y) + ", " + fmt(r.position.z) +
+                       fixed(r.position.x) + ", " + fixed(r.position.y) + ", " + fixed(r.position.z) +
                        ")" + (r.done ? std::string(" ") + sim::endReasonName(r.reason) : ""));
     }
   });
@@ -124,7 +115,7 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
   }
   report.summary = std::to_string(report.steps) + " steps, " + how + "; dump in " + options.out_dir;
   if (report.metrics) {
-    report.summary += " (NE " + fmt(report.metrics->ne_m) + " m, " +
+    report.summary += " (NE " + fixed(report.metrics->ne_m) + " m, " +
                       (report.metrics->success ? "success" : "no success") + ")";
   }
   return report;
