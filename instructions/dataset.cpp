@@ -137,6 +137,13 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
   if (fs::exists(out, ec) && !config.force) {
     throw Error(out.string() + ": already exists (use --force to replace it)");
   }
+  // --force replaces a data set, never some other folder that a typo named.
+  if (fs::exists(out, ec) &&
+      (!fs::is_directory(out, ec) ||
+       (!fs::is_empty(out, ec) && !fs::exists(out / "manifest.json", ec)))) {
+    throw Error(out.string() + ": expected a data set folder (with manifest.json) to replace, got " +
+                (fs::is_directory(out, ec) ? "a folder that is not one" : "a file"));
+  }
 
   std::vector<WorldEntry> worlds;
   std::vector<std::string> names;

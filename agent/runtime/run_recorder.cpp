@@ -38,7 +38,10 @@ RunRecorder::RunRecorder(std::string out_dir, RecorderConfig config)
     : out_dir_(std::move(out_dir)), config_(config), kept_(std::make_unique<Kept>()) {
   if (out_dir_.empty()) throw Error("--out: expected a folder for the run dump, got ''");
   std::error_code ec;
-  const fs::path target(out_dir_);
+  // Absolute and normal, so that "." or "runs/" still name a folder with a parent and a name.
+  fs::path target = fs::absolute(out_dir_).lexically_normal();
+  if (target.filename().empty()) target = target.parent_path();  // "runs/" -> "runs"
+  target_dir_ = target.string();
   if (fs::exists(target, ec)) {
     if (!fs::is_directory(target, ec)) {
       throw Error(out_dir_ + ": expected a folder for the run dump, got a file");
@@ -46,6 +49,11 @@ RunRecorder::RunRecorder(std::string out_dir, RecorderConfig config)
     if (!fs::is_empty(target, ec) && !config_.force) {
       throw Error(out_dir_ + ": expected a new or empty folder, got one with files in it "
                              "(use --force to replace it)");
+    }
+    // --force replaces a run dump, never some other folder that a typo named.
+    if (!fs::is_empty(target, ec) && !fs::exists(target / "trajectory.json", ec)) {
+      throw Error(out_dir_ + ": expected a run dump (with trajectory.json) to replace, got a "
+                             "folder that is not one");
     }
   }
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
@@ -152,8 +160,8 @@ std::vector<std::string> RunRecorder::finish(const RunResult& result, const RunI
   }
 
   std::error_code ec;
-  if (fs::exists(out_dir_, ec)) fs::remove_all(out_dir_, ec);
-  fs::rename(tmp_dir_, out_dir_, ec);
+  if (fs::exists(target_dir_, ec)) fs::remove_all(target_dir_, ec);
+  fs::rename(tmp_dir_, target_dir_, ec);
   if (ec) throw Error(out_dir_ + ": cannot write: " + ec.message());
   finished_ = true;
   return files;

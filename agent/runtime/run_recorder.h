@@ -58,7 +58,8 @@ class RunRecorder {
 
  private:
   struct Kept;
-  std::string out_dir_;
+  std::string out_dir_;     // as the user named it, for messages
+  std::string target_dir_;  // absolute, where the dump goes
   std::string tmp_dir_;
   RecorderConfig config_;
   std::unique_ptr<Kept> kept_;

@@ -171,6 +171,11 @@ TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]
   auto c = smallConfig(out);
   c.episodes = 12;
   c.force = true;
+  // A folder that is not a data set is never replaced, --force or not.
+  CHECK(buildError(c) == out + ": expected a data set folder (with manifest.json) to replace, got "
+                              "a folder that is not one");
+  CHECK(fs::exists(out + "/stale.txt"));
+  std::ofstream(out + "/manifest.json") << "{}";
   instructions::buildDataset(c);
   CHECK_FALSE(fs::exists(out + "/stale.txt"));
   CHECK(sim::loadEpisodes(out + "/train.jsonl").size() == 10);

@@ -104,12 +104,17 @@ TEST_CASE("an existing dump is refused unless forced, and a failed play leaves n
   fs::create_directories(out.path);
   { std::ofstream(out.path / "keep.txt") << "mine"; }
   CHECK_THROWS_AS(play("scenarios/collision.json", out.path), Error);
-  CHECK(fs::exists(out.path / "keep.txt"));
   PlayOptions o;
   o.out_dir = out.path.string();
   o.force = true;
+  // --force replaces run dumps only: a folder of other files is never wiped.
+  CHECK_THROWS_AS(playScenario(loadScenario(source("scenarios/collision.json")), o), Error);
+  CHECK(fs::exists(out.path / "keep.txt"));
+  fs::remove(out.path / "keep.txt");
+  play("scenarios/collision.json", out.path);
+  { std::ofstream(out.path / "stale.txt") << "from an earlier run"; }
   playScenario(loadScenario(source("scenarios/collision.json")), o);
-  CHECK_FALSE(fs::exists(out.path / "keep.txt"));
+  CHECK_FALSE(fs::exists(out.path / "stale.txt"));
   CHECK(fs::exists(out.path / "trajectory.json"));
 
   TempDir bad("bad");
