@@ -45,6 +45,16 @@ function(fsd_add_module_tests)
   endif()
   catch_discover_tests(${_exe} TEST_SPEC "~[gl]" TEST_PREFIX "${T_NAME}: "
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
-  catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
-    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests PROPERTIES LABELS gl)
+  # Only executables with GL tests get the second listing (an empty one only warns).
+  set(_has_gl FALSE)
+  foreach(_src ${_srcs})
+    file(STRINGS "${_src}" _gl_lines REGEX "\\[gl\\]")
+    if(_gl_lines)
+      set(_has_gl TRUE)
+    endif()
+  endforeach()
+  if(_has_gl)
+    catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests PROPERTIES LABELS gl)
+  endif()
 endfunction()
