@@ -41,8 +41,9 @@ find_package(Threads REQUIRED)
 
 include(cmake/modules.cmake)
 
-# Dependency direction (DESIGN.md): worlds <- sim <- instructions; worlds <- render;
-# {sim, render, instructions, nn} <- agent <- tools.
+# Dependency direction (DESIGN.md): core <- worlds <- sim <- instructions; worlds <- render;
+# core <- nn; {sim, render, instructions, nn} <- agent <- tools.
+add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(sim)
 add_subdirectory(render)

@@ -5,8 +5,8 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "worlds/error.h"
-#include "worlds/json_reader.h"
+#include "core/error.h"
+#include "core/json_reader.h"
 #include "worlds/world_json.h"
 
 namespace fsd::agent {

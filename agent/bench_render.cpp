@@ -7,7 +7,7 @@
 
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 namespace fsd::agent {

@@ -12,11 +12,11 @@
 
 #include <unistd.h>
 
-#include "instructions/random.h"
+#include "core/random.h"
 #include "instructions/tokenizer.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 #include "worlds/world_json.h"
 
 namespace fsd::instructions {

@@ -11,7 +11,7 @@
 
 #include "instructions/dataset.h"
 #include "instructions/tokenizer.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::instructions {
 

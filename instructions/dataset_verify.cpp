@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "instructions/dataset.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 #include "worlds/world_json.h"
 
 namespace fsd::instructions {

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "instructions/random.h"
+#include "core/random.h"
 #include "instructions/writer.h"
 
 namespace fsd::instructions {

@@ -7,6 +7,6 @@
 #include "instructions/episode_builder.h"
 #include "instructions/landmarks.h"
 #include "instructions/planner.h"
-#include "instructions/random.h"
+#include "core/random.h"
 #include "instructions/tokenizer.h"
 #include "instructions/writer.h"

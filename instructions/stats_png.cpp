@@ -9,8 +9,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "instructions/dataset.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 
 namespace fsd::instructions {
 

@@ -4,8 +4,8 @@
 #include <cctype>
 #include <map>
 
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 
 namespace fsd::instructions {
 namespace {

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "instructions/landmarks.h"
-#include "instructions/random.h"
+#include "core/random.h"
 #include "sim/episode.h"
 
 namespace fsd::instructions {

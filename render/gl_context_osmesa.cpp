@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "render/gl_context.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::render {
 namespace {

@@ -6,8 +6,8 @@
 #include <opencv2/imgproc.hpp>
 #include <vector>
 
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 
 namespace fsd::render {
 

@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::render {
 namespace {

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "render/scene_shaders.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::render {
 

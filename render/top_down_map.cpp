@@ -5,7 +5,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 

@@ -1,6 +1,6 @@
 #include "sim/actions.h"
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::sim {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "sim/actions.h"
-#include "worlds/extras.h"
+#include "core/extras.h"
 #include "worlds/vec.h"
 
 namespace fsd::sim {

@@ -1,9 +1,9 @@
 #include <cmath>
 
 #include "sim/episode.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 
 namespace fsd::sim {
 

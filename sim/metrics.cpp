@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::sim {
 

@@ -1,5 +1,5 @@
 #include "sim/metrics.h"
-#include "worlds/json_reader.h"
+#include "core/json_reader.h"
 
 namespace fsd::sim {
 

@@ -10,8 +10,8 @@
 #include <sstream>
 #include <thread>
 
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 
 namespace fsd::sim {
 

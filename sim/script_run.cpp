@@ -1,6 +1,6 @@
 #include "sim/script_run.h"
 
-#include "worlds/json_reader.h"
+#include "core/json_reader.h"
 
 namespace fsd::sim {
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::sim {
 

@@ -1,7 +1,7 @@
 #include <cmath>
 
 #include "sim/step_record.h"
-#include "worlds/json_reader.h"
+#include "core/json_reader.h"
 
 namespace fsd::sim {
 

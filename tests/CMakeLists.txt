@@ -1,8 +1,11 @@
 add_library(fsd_catch_main STATIC catch_main.cpp)
 target_link_libraries(fsd_catch_main PUBLIC Catch2::Catch2)
+# tests/support/support.h is found as "support/support.h".
 target_include_directories(fsd_catch_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # One executable per module; tests mirror the source tree.
+fsd_add_module_tests(NAME core DIR ${CMAKE_CURRENT_SOURCE_DIR}/core
+  LIBS core nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}/worlds
   LIBS worlds nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim NEEDS_BINARY

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <memory>
 
-#include "worlds/files.h"
+#include "core/files.h"
 
 namespace fsd::tools {
 

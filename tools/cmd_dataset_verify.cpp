@@ -5,7 +5,7 @@
 
 #include "instructions/dataset.h"
 #include "tools/command.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace {
 

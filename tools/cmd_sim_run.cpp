@@ -7,7 +7,7 @@
 #include "sim/script_run.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 namespace {

@@ -2,7 +2,7 @@
 #include <cstdio>
 
 #include "tools/command.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 

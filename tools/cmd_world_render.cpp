@@ -7,7 +7,7 @@
 #include "render/scene_renderer.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 namespace {

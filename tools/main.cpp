@@ -9,7 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "tools/command.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::tools {
 namespace {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::tools {
 

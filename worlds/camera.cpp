@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::worlds {
 namespace {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/generator_common.h"
 
 namespace fsd::worlds {

@@ -7,27 +7,6 @@
 
 namespace fsd::worlds::gen {
 
-double Rng::uniform() {
-  // The top 53 bits make every double in [0, 1) on a 2^-53 lattice equally likely.
-  return static_cast<double>(engine_() >> 11) * (1.0 / 9007199254740992.0);
-}
-
-double Rng::uniform(double lo, double hi) {
-  return lo + (hi - lo) * uniform();
-}
-
-int Rng::integer(int lo, int hi) {
-  if (hi <= lo) return lo;
-  const auto span = static_cast<std::uint64_t>(hi - lo) + 1;
-  return lo + static_cast<int>(engine_() % span);
-}
-
-double Rng::normal() {
-  const double u1 = 1.0 - uniform();  // (0, 1]: the log stays finite
-  const double u2 = uniform();
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * kPi * u2);
-}
-
 namespace {
 
 double round1(double v) {
@@ -235,7 +214,7 @@ void paint(Building& b, Color c, Rng& rng) {
   const Rgb base = colorRgb(c);
   auto jitter = [&](std::uint8_t v) {
     return static_cast<std::uint8_t>(
-        std::clamp(static_cast<int>(v) + rng.integer(-10, 10), 0, 255));
+        std::clamp(static_cast<int>(v) + rng.integerIfRange(-10, 10), 0, 255));
   };
   const Rgb varied{jitter(base.r), jitter(base.g), jitter(base.b)};
   // The word and the rgb should tell the same story to a reader and to the renderer.
@@ -258,7 +237,7 @@ StreetGrid makeStreetGrid(City& city, double gapLo, double gapHi, double yLo,
     double x = lo + city.rng().uniform(0.45, 0.7) * gapLo * scale;
     while (x < h - 0.45 * gapLo * scale) {
       at.push_back(x);
-      w.push_back(std::max(city.streetMin(), city.rng().pick(widths)));
+      w.push_back(std::max(city.streetMin(), city.rng().pickIfRange(widths)));
       x += city.rng().uniform(gapLo, gapHi) * scale;
     }
   };
@@ -320,7 +299,7 @@ Building genericLandmark(City& city, Vec2 at, double foot, std::initializer_list
                          std::initializer_list<Color> colors,
                          std::initializer_list<Windows> windows, double hLo, double hHi) {
   Rng& rng = city.rng();
-  const Shape shape = rng.pick(shapes);
+  const Shape shape = rng.pickIfRange(shapes);
   const double w = foot * rng.uniform(0.65, 1.0);
   const double d = foot * rng.uniform(0.65, 1.0);
   const double h = rng.uniform(hLo, hHi);
@@ -337,18 +316,18 @@ Building genericLandmark(City& city, Vec2 at, double foot, std::initializer_list
       break;
   }
   if (shape == Shape::Tiered) {
-    b.tiers = rng.integer(2, 5);
+    b.tiers = rng.integerIfRange(2, 5);
     b.taper = rng.uniform(0.6, 0.85);
   } else if (shape == Shape::Pagoda) {
-    b.tiers = rng.integer(3, 7);
+    b.tiers = rng.integerIfRange(3, 7);
     b.taper = rng.uniform(0.72, 0.9);
     b.height = std::min(b.height, 12.0 * b.tiers);
   } else if (shape == Shape::LShape) {
     b.cut = {rng.uniform(0.35, 0.6), rng.uniform(0.35, 0.6)};
   }
   if (roofAllowed(shape, Roof::Spire) && rng.chance(0.3)) addSpire(b, rng.uniform(0.15, 0.3));
-  b.windows = rng.pick(windows);
-  paint(b, rng.pick(colors), rng);
+  b.windows = rng.pickIfRange(windows);
+  paint(b, rng.pickIfRange(colors), rng);
   return b;
 }
 
@@ -385,7 +364,7 @@ void placeLandmarks(City& city, LandmarkMaker make) {
       // A slim tower fits where nothing else does.
       Building b = makeRound(Shape::Cylinder, at, 5, rng.uniform(25, 70));
       b.tags.push_back("tower");
-      paint(b, kAllColors[static_cast<std::size_t>(rng.integer(0, 11))], rng);
+      paint(b, kAllColors[static_cast<std::size_t>(rng.integerIfRange(0, 11))], rng);
       city.placeLandmark(b);
     }
   }

@@ -5,11 +5,11 @@
 
 #include <cstdint>
 #include <initializer_list>
-#include <random>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "core/random.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 #include "worlds/world.h"
@@ -18,26 +18,7 @@ namespace fsd::worlds::gen {
 
 // Every draw comes from the raw 64-bit output of mt19937_64 through our own conversions, so that
 // a seed gives the same city with every standard library.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  double uniform();                      // [0, 1)
-  double uniform(double lo, double hi);  // [lo, hi)
-  int integer(int lo, int hi);           // lo..hi inclusive
-  bool chance(double p) { return uniform() < p; }
-  double normal();  // standard normal (Box-Muller)
-  template <class T>
-  T pick(std::initializer_list<T> items) {
-    return *(items.begin() + integer(0, static_cast<int>(items.size()) - 1));
-  }
-  template <class T>
-  const T& pick(const std::vector<T>& items) {
-    return items[static_cast<std::size_t>(integer(0, static_cast<int>(items.size()) - 1))];
-  }
-
- private:
-  std::mt19937_64 engine_;
-};
+using fsd::Rng;
 
 struct Rect {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;

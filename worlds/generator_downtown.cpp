@@ -21,7 +21,7 @@ Building downtownLandmark(City& city, Vec2 at, double foot) {
 
 void plantTrees(City& city, const Rect& lot) {
   Rng& rng = city.rng();
-  const int n = rng.integer(1, 4);
+  const int n = rng.integerIfRange(1, 4);
   for (int i = 0; i < n; ++i) {
     const double d = rng.uniform(4, 7);
     const Vec2 at{rng.uniform(lot.x0 + d / 2, lot.x1 - d / 2),
@@ -45,7 +45,7 @@ Building tower(City& city, const Rect& lot) {
   } else if (roll < 0.65) {
     b = makeBox(c, w, d, std::max(h, 25.0));
     b.shape = Shape::Tiered;
-    b.tiers = rng.integer(2, 4);
+    b.tiers = rng.integerIfRange(2, 4);
     b.taper = rng.uniform(0.65, 0.85);
   } else if (roll < 0.77) {
     b = makeRound(Shape::Cylinder, c, std::min(w, d), h);
@@ -53,15 +53,15 @@ Building tower(City& city, const Rect& lot) {
     b = makeBox(c, w, d, h);
     b.shape = Shape::LShape;
     b.cut = {rng.uniform(0.3, 0.6), rng.uniform(0.3, 0.6)};
-    b.yaw_deg = 90.0 * rng.integer(0, 3);
+    b.yaw_deg = 90.0 * rng.integerIfRange(0, 3);
   } else {
     b = makeBox(c, w, d, std::max(h, 30.0));
     addSpire(b, rng.uniform(0.15, 0.25));
   }
-  b.windows = rng.pick({Windows::Grid, Windows::Grid, Windows::Glass, Windows::Glass,
+  b.windows = rng.pickIfRange({Windows::Grid, Windows::Grid, Windows::Glass, Windows::Glass,
                         Windows::Ribbon, Windows::None});
   paint(b,
-        rng.pick({Color::Grey, Color::Grey, Color::White, Color::Beige, Color::Blue, Color::Black,
+        rng.pickIfRange({Color::Grey, Color::Grey, Color::White, Color::Beige, Color::Blue, Color::Black,
                   Color::Brown}),
         rng);
   return b;

@@ -27,7 +27,7 @@ Building crane(City& city, Vec2 at, double w, double d) {
   b.tags.push_back("crane");
   b.name = "crane";
   paint(b,
-        rng.pick(
+        rng.pickIfRange(
             {Color::Yellow, Color::Yellow, Color::Red, Color::Orange, Color::Blue, Color::White}),
         rng);
   return b;
@@ -45,16 +45,16 @@ Building warehouse(City& city, const Rect& lot) {
   }
   if (roll < 0.75) {
     b.tags.push_back("warehouse");
-    b.windows = rng.pick({Windows::Louvered, Windows::Fan, Windows::None});
+    b.windows = rng.pickIfRange({Windows::Louvered, Windows::Fan, Windows::None});
     paint(
         b,
-        rng.pick({Color::Brown, Color::Red, Color::Grey, Color::Beige, Color::Blue, Color::Green}),
+        rng.pickIfRange({Color::Brown, Color::Red, Color::Grey, Color::Beige, Color::Blue, Color::Green}),
         rng);
   } else {
     // Harbour offices: taller, with the fan-shaped windows no other style has.
     b.height = rng.uniform(12, 32);
-    b.windows = rng.pick({Windows::Fan, Windows::Fan, Windows::Ribbon, Windows::Grid});
-    paint(b, rng.pick({Color::White, Color::Beige, Color::Grey, Color::Blue}), rng);
+    b.windows = rng.pickIfRange({Windows::Fan, Windows::Fan, Windows::Ribbon, Windows::Grid});
+    paint(b, rng.pickIfRange({Color::White, Color::Beige, Color::Grey, Color::Blue}), rng);
   }
   return b;
 }
@@ -71,7 +71,7 @@ void waterfront(City& city, double water, double apron) {
     addSpire(b, rng.uniform(0.12, 0.2));
     b.tags = {"landmark", "lighthouse"};
     b.name = "lighthouse";
-    paint(b, rng.pick({Color::White, Color::Red}), rng);
+    paint(b, rng.pickIfRange({Color::White, Color::Red}), rng);
     city.placeLandmark(b);
   }
   const double pierLen = water - 3;
@@ -80,7 +80,7 @@ void waterfront(City& city, double water, double apron) {
     Building b = makeBox({x, -h + 1.5 + pierLen / 2}, pw, pierLen, rng.uniform(2, 3));
     b.tags.push_back("quay");
     b.name = "quay";
-    paint(b, rng.pick({Color::Grey, Color::Brown, Color::Beige}), rng);
+    paint(b, rng.pickIfRange({Color::Grey, Color::Brown, Color::Beige}), rng);
     city.place(b);
   }
   const double cy = yWater + m + apron / 2;
@@ -99,7 +99,7 @@ void waterfront(City& city, double water, double apron) {
       const double w = rng.uniform(10, 14), d = std::min(apron - 2, rng.uniform(5, 12));
       Building b = makeBox({x + w / 2, cy + rng.uniform(-1, 1)}, w, d, rng.uniform(2.6, 8));
       b.tags.push_back("container");
-      paint(b, rng.pick({Color::Red, Color::Blue, Color::Green, Color::Orange, Color::Grey}), rng);
+      paint(b, rng.pickIfRange({Color::Red, Color::Blue, Color::Green, Color::Orange, Color::Grey}), rng);
       city.place(b);
       x += w + m + rng.uniform(1, 5);
     }

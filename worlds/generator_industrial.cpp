@@ -13,7 +13,7 @@ Building chimney(City& city, Vec2 at, double hLo, double hHi) {
   Building b = makeRound(Shape::Cylinder, at, rng.uniform(2.5, 5), rng.uniform(hLo, hHi));
   b.tags.push_back("chimney");
   b.name = "chimney";
-  paint(b, rng.pick({Color::Red, Color::Brown, Color::Grey, Color::White, Color::Black}), rng);
+  paint(b, rng.pickIfRange({Color::Red, Color::Brown, Color::Grey, Color::White, Color::Black}), rng);
   return b;
 }
 
@@ -21,7 +21,7 @@ Building tank(City& city, Vec2 at, double diameter) {
   Rng& rng = city.rng();
   Building b = makeRound(Shape::Cylinder, at, diameter, rng.uniform(0.5, 1.1) * diameter + 3);
   b.tags.push_back("tank");
-  paint(b, rng.pick({Color::White, Color::White, Color::Grey, Color::Beige, Color::Green}), rng);
+  paint(b, rng.pickIfRange({Color::White, Color::White, Color::Grey, Color::Beige, Color::Green}), rng);
   return b;
 }
 
@@ -33,7 +33,7 @@ Building industrialLandmark(City& city, Vec2 at, double foot) {
     b.size = {rng.uniform(4, 7), 0};
     b.size.y = b.size.x;
     paint(b,
-          rng.pick({Color::Red, Color::White, Color::Orange, Color::Black, Color::Brown,
+          rng.pickIfRange({Color::Red, Color::White, Color::Orange, Color::Black, Color::Brown,
                     Color::Yellow, Color::Blue, Color::Grey}),
           rng);
     return b;
@@ -42,7 +42,7 @@ Building industrialLandmark(City& city, Vec2 at, double foot) {
     Building b = tank(city, at, std::max(10.0, foot * rng.uniform(0.7, 1.0)));
     b.height = rng.uniform(16, 45);
     paint(b,
-          rng.pick({Color::Red, Color::Orange, Color::Yellow, Color::Blue, Color::Green,
+          rng.pickIfRange({Color::Red, Color::Orange, Color::Yellow, Color::Blue, Color::Green,
                     Color::Purple, Color::Pink, Color::White}),
           rng);
     return b;
@@ -60,13 +60,13 @@ Building hall(City& city, const Rect& r) {
   if (rng.chance(0.25)) {
     b.shape = Shape::LShape;
     b.cut = {rng.uniform(0.3, 0.55), rng.uniform(0.3, 0.55)};
-    b.yaw_deg = 90.0 * rng.integer(0, 3);
+    b.yaw_deg = 90.0 * rng.integerIfRange(0, 3);
     if (b.yaw_deg == 90 || b.yaw_deg == 270) std::swap(b.size.x, b.size.y);
   }
   b.tags.push_back("hall");
-  b.windows = rng.pick({Windows::Ribbon, Windows::Ribbon, Windows::None, Windows::Louvered});
+  b.windows = rng.pickIfRange({Windows::Ribbon, Windows::Ribbon, Windows::None, Windows::Louvered});
   paint(b,
-        rng.pick({Color::Grey, Color::Grey, Color::Beige, Color::Blue, Color::White, Color::Brown,
+        rng.pickIfRange({Color::Grey, Color::Grey, Color::Beige, Color::Blue, Color::White, Color::Brown,
                   Color::Green}),
         rng);
   return b;
@@ -91,7 +91,7 @@ void fillYard(City& city, const Rect& yard) {
       city.place(tank(city, at, dia));
     }
   } else if (roll < 0.8) {
-    const int n = rng.integer(1, 2);
+    const int n = rng.integerIfRange(1, 2);
     for (int i = 0; i < n; ++i) {
       const Vec2 at{rng.uniform(yard.x0 + 3, std::max(yard.x0 + 3, yard.x1 - 3)),
                     rng.uniform(yard.y0 + 3, std::max(yard.y0 + 3, yard.y1 - 3))};
@@ -100,8 +100,8 @@ void fillYard(City& city, const Rect& yard) {
   } else {
     Building b = makeBox(yard.center(), w * rng.uniform(0.6, 1.0), d * rng.uniform(0.6, 1.0),
                          rng.uniform(6, 22));
-    b.windows = rng.pick({Windows::Grid, Windows::Ribbon});
-    paint(b, rng.pick({Color::White, Color::Grey, Color::Beige}), rng);
+    b.windows = rng.pickIfRange({Windows::Grid, Windows::Ribbon});
+    paint(b, rng.pickIfRange({Color::White, Color::Grey, Color::Beige}), rng);
     city.place(b);
   }
 }

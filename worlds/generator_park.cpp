@@ -42,7 +42,7 @@ Building tree(City& city, Vec2 at) {
   Building t = makeRound(Shape::Tree, at, d, d * rng.uniform(1.2, 1.9));
   paint(t,
         rng.chance(0.85) ? Color::Green
-                         : rng.pick({Color::Yellow, Color::Orange, Color::Red, Color::Brown}),
+                         : rng.pickIfRange({Color::Yellow, Color::Orange, Color::Red, Color::Brown}),
         rng);
   return t;
 }
@@ -60,25 +60,25 @@ Building folly(City& city, Vec2 at) {
       b.roof_height = b.height * rng.uniform(0.3, 0.45);
     }
     b.tags.push_back("pavilion");
-    paint(b, rng.pick({Color::White, Color::Beige, Color::Brown, Color::Green}), rng);
+    paint(b, rng.pickIfRange({Color::White, Color::Beige, Color::Brown, Color::Green}), rng);
   } else if (roll < 0.7) {
     const double d = rng.uniform(9, 18);
     b = makeRound(Shape::Dome, at, d, d * rng.uniform(0.55, 0.9));
-    paint(b, rng.pick({Color::White, Color::Beige, Color::Green, Color::Grey}), rng);
+    paint(b, rng.pickIfRange({Color::White, Color::Beige, Color::Green, Color::Grey}), rng);
   } else if (roll < 0.9) {
     const double w = rng.uniform(8, 13);
     b = makeBox(at, w, w, rng.uniform(10, 24), rng.uniform(-45, 45));
     b.shape = Shape::Pagoda;
     b.roof = Roof::Flared;
-    b.tiers = rng.integer(2, 5);
+    b.tiers = rng.integerIfRange(2, 5);
     b.taper = rng.uniform(0.75, 0.9);
     b.windows = rng.chance(0.5) ? Windows::Louvered : Windows::None;
-    paint(b, rng.pick({Color::Red, Color::Brown, Color::Grey, Color::Beige}), rng);
+    paint(b, rng.pickIfRange({Color::Red, Color::Brown, Color::Grey, Color::Beige}), rng);
   } else {
     b = makeBox(at, rng.uniform(3, 5), rng.uniform(3, 5), rng.uniform(2.5, 3.5),
                 rng.uniform(-90, 90));
     b.tags.push_back("shed");
-    paint(b, rng.pick({Color::Green, Color::Brown, Color::White}), rng);
+    paint(b, rng.pickIfRange({Color::Green, Color::Brown, Color::White}), rng);
   }
   return b;
 }
@@ -114,9 +114,9 @@ void buildPark(City& city) {
   for (int i = 0; i < clumps; ++i) {
     const Vec2 c{rng.uniform(-h, h), rng.uniform(-h, h)};
     const double spread = rng.uniform(10, 24);
-    const int n = rng.integer(5, 12);
+    const int n = rng.integerIfRange(5, 12);
     for (int k = 0; k < n; ++k)
-      city.place(tree(city, c + spread * Vec2{rng.normal(), rng.normal()}));
+      city.place(tree(city, c + spread * Vec2{rng.normalCosine(), rng.normalCosine()}));
   }
   const int singles = static_cast<int>(area / 9000);
   for (int i = 0; i < singles; ++i)

@@ -15,9 +15,9 @@ Building villageLandmark(City& city, Vec2 at, double foot) {
     Building b = makeBox(at, foot * rng.uniform(0.5, 0.8), foot * rng.uniform(0.7, 1.0),
                          rng.uniform(25, 55), rng.uniform(-90, 90));
     addSpire(b, rng.uniform(0.3, 0.5));
-    b.windows = rng.pick({Windows::None, Windows::Grid, Windows::Louvered});
+    b.windows = rng.pickIfRange({Windows::None, Windows::Grid, Windows::Louvered});
     paint(b,
-          rng.pick({Color::White, Color::Beige, Color::Grey, Color::Brown, Color::Red,
+          rng.pickIfRange({Color::White, Color::Beige, Color::Grey, Color::Brown, Color::Red,
                     Color::Yellow, Color::Pink}),
           rng);
     return b;
@@ -67,9 +67,9 @@ Building house(City& city, Vec2 at, double w, double d, double yaw) {
   b.shape = Shape::House;
   b.roof = Roof::Pitched;
   b.roof_height = b.height * rng.uniform(0.3, 0.45);
-  b.windows = rng.pick({Windows::Grid, Windows::None, Windows::None, Windows::Louvered});
+  b.windows = rng.pickIfRange({Windows::Grid, Windows::None, Windows::None, Windows::Louvered});
   paint(b,
-        rng.pick({Color::White, Color::White, Color::Beige, Color::Beige, Color::Pink,
+        rng.pickIfRange({Color::White, Color::White, Color::Beige, Color::Beige, Color::Pink,
                   Color::Yellow, Color::Brown, Color::Red, Color::Grey}),
         rng);
   return b;
@@ -108,7 +108,7 @@ void buildVillage(City& city) {
   const int lanes = 2 + static_cast<int>(s / 250);
   for (int i = 0; i < lanes; ++i) {
     // From a point on the edge, heading roughly across the city.
-    const int edge = rng.integer(0, 3);
+    const int edge = rng.integerIfRange(0, 3);
     const double u = rng.uniform(-0.7, 0.7) * h;
     const Vec2 start = edge == 0   ? Vec2{-h, u}
                        : edge == 1 ? Vec2{h, u}
@@ -121,11 +121,11 @@ void buildVillage(City& city) {
   const int branches = static_cast<int>(s / 90);
   for (int i = 0; i < branches; ++i) {
     const Street from = city.streets()[static_cast<std::size_t>(
-        rng.integer(0, static_cast<int>(city.streets().size()) - 1))];
+        rng.integerIfRange(0, static_cast<int>(city.streets().size()) - 1))];
     const Vec2 at = from.from + rng.uniform(0.2, 0.8) * (from.to - from.from);
     const double base = std::atan2(from.to.y - from.from.y, from.to.x - from.from.x);
     const double heading = base + (rng.chance(0.5) ? 1 : -1) * degToRad(rng.uniform(60, 110));
-    wanderingLane(city, at, heading, rng.integer(2, 4), 12);
+    wanderingLane(city, at, heading, rng.integerIfRange(2, 4), 12);
   }
   placeLandmarks(city, villageLandmark);
 
@@ -138,7 +138,7 @@ void buildVillage(City& city) {
     const bool barn = rng.chance(0.35);
     Building b = house(city, at, barn ? rng.uniform(14, 22) : rng.uniform(8, 13),
                        barn ? rng.uniform(9, 13) : rng.uniform(7, 10), rng.uniform(-180, 180));
-    if (barn) paint(b, rng.pick({Color::Red, Color::Brown, Color::Grey}), rng);
+    if (barn) paint(b, rng.pickIfRange({Color::Red, Color::Brown, Color::Grey}), rng);
     city.place(b);
   }
   for (int i = 0, n = static_cast<int>(area / 3500); i < n; ++i) {

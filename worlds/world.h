@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "worlds/extras.h"
+#include "core/extras.h"
 #include "worlds/vec.h"
 #include "worlds/words.h"
 

@@ -5,8 +5,8 @@
 #include <map>
 
 #include "worlds/describe.h"
-#include "worlds/json_reader.h"
-#include "worlds/text.h"
+#include "core/json_reader.h"
+#include "core/text.h"
 
 namespace fsd::worlds {
 namespace {

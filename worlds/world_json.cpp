@@ -5,9 +5,9 @@
 #include <map>
 #include <sstream>
 
-#include "worlds/files.h"
+#include "core/files.h"
 #include "worlds/footprint.h"
-#include "worlds/json_reader.h"
+#include "core/json_reader.h"
 
 namespace fsd::worlds {
 namespace {

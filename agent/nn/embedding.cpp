@@ -13,7 +13,7 @@ TokenEmbedding<T>::TokenEmbedding(int vocab, int dim) {
 template <typename T>
 void TokenEmbedding<T>::init(Rng& rng, double stddev) {
   for (Eigen::Index i = 0; i < weight.value.size(); ++i)
-    weight.value.data()[i] = T(stddev * rng.normal());
+    weight.value.data()[i] = T(stddev * rng.normalPaired());
 }
 
 template <typename T>
@@ -50,7 +50,7 @@ PositionEmbedding<T>::PositionEmbedding(int maxLength, int dim) {
 template <typename T>
 void PositionEmbedding<T>::init(Rng& rng, double stddev) {
   for (Eigen::Index i = 0; i < weight.value.size(); ++i)
-    weight.value.data()[i] = T(stddev * rng.normal());
+    weight.value.data()[i] = T(stddev * rng.normalPaired());
 }
 
 template <typename T>

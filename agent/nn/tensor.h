@@ -3,6 +3,8 @@
 // different lengths are per-sample blocks of columns described by a Layout.
 #pragma once
 
+#include "core/random.h"
+
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
@@ -49,35 +51,7 @@ struct Layout {
 // One entry per key token of a batch: 1 = may be attended to, 0 = ignored. Empty = all keys.
 using KeyMask = std::vector<std::uint8_t>;
 
-// Seeded randomness with our own conversions from the raw 64-bit output, so that the same seed
-// gives the same numbers with every standard library.
-class Rng {
- public:
-  explicit Rng(std::uint64_t seed) : engine_(seed) {}
-  std::uint64_t next() { return engine_(); }
-  // [0, 1) with 53 random bits.
-  double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-  double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
-  // Standard normal by Box-Muller (both values used).
-  double normal() {
-    if (hasSpare_) {
-      hasSpare_ = false;
-      return spare_;
-    }
-    double u1 = 0;
-    while (u1 <= 0) u1 = uniform();
-    const double u2 = uniform();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 6.283185307179586476925 * u2;
-    spare_ = r * std::sin(a);
-    hasSpare_ = true;
-    return r * std::cos(a);
-  }
-
- private:
-  std::mt19937_64 engine_;
-  bool hasSpare_ = false;
-  double spare_ = 0;
-};
+// The seeded generator is the project's one (core/random.h).
+using fsd::Rng;
 
 }  // namespace fsd::nn

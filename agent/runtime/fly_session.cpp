@@ -14,9 +14,9 @@
 #include "render/image_io.h"
 #include "render/top_down_map.h"
 #include "worlds/describe.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/geometry.h"
-#include "worlds/text.h"
+#include "core/text.h"
 
 namespace fsd::agent {
 namespace {

@@ -7,9 +7,9 @@
 #include "agent/runtime/policy.h"
 #include "agent/runtime/run_recorder.h"
 #include "worlds/describe.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/generator.h"
-#include "worlds/text.h"
+#include "core/text.h"
 #include "worlds/world_json.h"
 
 namespace fsd::agent {

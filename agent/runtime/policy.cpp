@@ -1,6 +1,6 @@
 #include "agent/runtime/policy.h"
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd::agent {
 

@@ -13,9 +13,9 @@
 #include "agent/runtime/run_pictures.h"
 #include "render/image_io.h"
 #include "sim/occupancy.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 
 namespace fsd::agent {
 namespace fs = std::filesystem;

@@ -12,7 +12,7 @@
 #include "sim/actions.h"
 #include "sim/episode.h"
 #include "worlds/camera.h"
-#include "worlds/extras.h"
+#include "core/extras.h"
 #include "worlds/words.h"
 
 namespace fsd::agent {

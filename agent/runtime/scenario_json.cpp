@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "worlds/files.h"
-#include "worlds/json_reader.h"
+#include "core/files.h"
+#include "core/json_reader.h"
 
 namespace fsd::agent {
 namespace {

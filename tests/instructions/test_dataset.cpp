@@ -9,8 +9,8 @@
 #include "instructions/tokenizer.h"
 #include "sim/episode.h"
 #include "test_world_fixtures.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 
 using namespace fsd;
 namespace fs = std::filesystem;

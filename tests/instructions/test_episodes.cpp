@@ -5,7 +5,7 @@
 #include <set>
 
 #include "instructions/episode_builder.h"
-#include "instructions/random.h"
+#include "core/random.h"
 #include "instructions/writer.h"
 #include "test_world_fixtures.h"
 #include "worlds/describe.h"
@@ -21,7 +21,7 @@ struct Fixture {
   std::vector<sim::Episode> episodes;
   explicit Fixture(worlds::World w, int n = 24) : sim(std::move(w)), builder(sim) {
     for (int i = 0; i < n; ++i) {
-      auto e = builder.build(instructions::mixSeed(5, static_cast<std::uint64_t>(i)));
+      auto e = builder.build(fsd::mixSeed(5, static_cast<std::uint64_t>(i)));
       REQUIRE(e);
       episodes.push_back(*e);
     }
@@ -176,7 +176,7 @@ TEST_CASE("the writer has four template families and is deterministic from its s
   route.target = static_cast<int>(f.sim.world().find(e.landmarks.back()) - f.sim.world().buildings.data());
   std::set<std::string> texts;
   for (int family = 0; family < instructions::kTemplateFamilies; ++family) {
-    instructions::Rng a(42), b(42);
+    fsd::Rng a(42), b(42);
     const auto wa = instructions::writeInstruction(f.builder.landmarks(), route, a, family);
     const auto wb = instructions::writeInstruction(f.builder.landmarks(), route, b, family);
     CHECK(wa.text == wb.text);
@@ -188,7 +188,7 @@ TEST_CASE("the writer has four template families and is deterministic from its s
 
 TEST_CASE("the same seed gives the same episode", "[episodes]") {
   Fixture& f = downtown();
-  const auto a = f.builder.build(instructions::mixSeed(5, 3));
+  const auto a = f.builder.build(fsd::mixSeed(5, 3));
   REQUIRE(a);
   CHECK(sim::episodeToJson(*a) == sim::episodeToJson(f.episodes[3]));
 }

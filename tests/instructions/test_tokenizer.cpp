@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include "instructions/tokenizer.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using fsd::instructions::Tokenizer;
 

@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "render/montage.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd;
 using Steps = std::vector<int>;

@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 
 #include "render/top_down_map.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;

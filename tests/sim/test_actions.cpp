@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include "sim/actions.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::sim;
 

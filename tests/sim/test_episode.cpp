@@ -4,7 +4,7 @@
 #include <fstream>
 
 #include "sim/episode.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::sim;
 

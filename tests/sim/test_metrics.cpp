@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include "sim/metrics.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::sim;
 using fsd::worlds::Vec3;

@@ -3,7 +3,7 @@
 #include "sim/script_run.h"
 #include "sim/simulator.h"
 #include "sim_test_worlds.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::sim;
 using fsd::worlds::Vec3;

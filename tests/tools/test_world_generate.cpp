@@ -4,7 +4,7 @@
 #include <unistd.h>
 
 #include "run_command.h"
-#include "worlds/files.h"
+#include "core/files.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 

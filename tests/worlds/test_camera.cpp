@@ -4,7 +4,7 @@
 #include <random>
 
 #include "worlds/camera.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::worlds;
 

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "worlds/describe.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"

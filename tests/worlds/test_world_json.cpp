@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 using namespace fsd::worlds;

@@ -16,8 +16,8 @@ TEST_CASE("Rng is reproducible and its conversions are in range", "[nn]") {
     REQUIRE(u == b.uniform());
     REQUIRE(u >= 0.0);
     REQUIRE(u < 1.0);
-    const double n = a.normal();
-    b.normal();
+    const double n = a.normalPaired();
+    b.normalPaired();
     sum += n;
     sq += n * n;
   }

@@ -15,8 +15,8 @@
 #include "agent/runtime/scenario.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
-#include "worlds/error.h"
-#include "worlds/files.h"
+#include "core/error.h"
+#include "core/files.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;

@@ -4,7 +4,7 @@
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
 #include "sim/episode.h"
-#include "worlds/error.h"
+#include "core/error.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;

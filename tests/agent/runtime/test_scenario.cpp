@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include "agent/runtime/scenario.h"
-#include "worlds/error.h"
+#include "core/error.h"
 
 using namespace fsd::agent;
 

@@ -1,4 +1,4 @@
-#include "worlds/error.h"
+#include "core/error.h"
 
 #include <iostream>
 #include <mutex>

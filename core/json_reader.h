@@ -13,8 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "worlds/error.h"
-#include "worlds/extras.h"
+#include "core/error.h"
+#include "core/extras.h"
 
 namespace fsd::json {
 

@@ -1,4 +1,4 @@
-#include "worlds/files.h"
+#include "core/files.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -8,9 +8,10 @@
 #include <sstream>
 #include <system_error>
 
+#include <fcntl.h>
 #include <unistd.h>
 
-#include "worlds/error.h"
+#include "core/error.h"
 
 namespace fsd {
 
@@ -48,6 +49,16 @@ void writeFileAtomic(const std::string& path, const std::string& bytes) {
       throw Error(path + ": cannot write: " + std::strerror(errno));
     }
   }
+  // The bytes reach the disk before the rename makes them visible, so that a crash never leaves
+  // a complete-looking name over a short file.
+  const int fd = ::open(tmp.c_str(), O_RDONLY);
+  if (fd < 0 || ::fsync(fd) != 0) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    fs::remove(tmp, ec);
+    throw Error(path + ": cannot write: " + why);
+  }
+  ::close(fd);
   fs::rename(tmp, target, ec);
   if (ec) {
     std::error_code ignored;

@@ -1,4 +1,4 @@
-#include "worlds/json_reader.h"
+#include "core/json_reader.h"
 
 #include <cmath>
 

@@ -1,0 +1,25 @@
+// The episode pool: independent jobs by index on a few threads, with results stored by index by
+// the caller, so that output never depends on the thread count or on timing.
+#pragma once
+
+#include <functional>
+
+namespace fsd {
+
+using ProgressFn = std::function<void(long long done, long long total)>;
+
+struct ParallelOptions {
+  int threads = 1;               // at least one is used
+  ProgressFn progress;           // called from the calling thread, about 4 times a second
+  int progress_interval_ms = 250;
+};
+
+// Calls run(worker, index) for every index in [0, count), worker in [0, threads) naming the thread
+// so that the caller can keep per-thread state (a simulator per world, counters). Indices are
+// handed out in increasing order. When jobs throw, no new index is handed out, the running ones
+// finish, and the exception of the LOWEST failing index is rethrown: every index below it was
+// handed out, so the error reported is the same whatever the thread count or timing.
+void parallelEpisodes(long long count, const ParallelOptions& options,
+                      const std::function<void(int worker, long long index)>& run);
+
+}  // namespace fsd

@@ -1,0 +1,141 @@
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "core/parallel.h"
+#include "core/staging.h"
+#include "support/support.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const fsd::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("the atomic writer leaves only the target, and refuses a missing folder", "[core][files]") {
+  fsd::test::TempDir dir("core-files");
+  const std::string file = dir / "a.txt";
+  fsd::writeFileAtomic(file, "one");
+  fsd::writeFileAtomic(file, "two");
+  CHECK(fsd::readTextFile(file) == "two");
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) entries += e.exists();
+  CHECK(entries == 1);
+  CHECK(errorOf([&] { fsd::writeFileAtomic(dir / "no/such/b.txt", "x"); }) ==
+        dir / "no/such/b.txt" + ": cannot write: folder " + dir / "no/such" + " does not exist");
+  CHECK(errorOf([&] { fsd::readTextFile(dir.str()); }) == dir.str() + ": expected a file, got a directory");
+}
+
+TEST_CASE("resolveRelativeTo resolves against the naming file", "[core][files]") {
+  CHECK(fsd::resolveRelativeTo("data/set/train.jsonl", "worlds/a.json") == "data/set/worlds/a.json");
+  CHECK(fsd::resolveRelativeTo("data/x.json", "../w.json") == "w.json");
+  CHECK(fsd::resolveRelativeTo("data/x.json", "/abs/w.json") == "/abs/w.json");
+}
+
+TEST_CASE("a staging folder appears only when committed", "[core][staging]") {
+  fsd::test::TempDir dir("core-staging");
+  const std::string out = dir / "run";
+  {
+    fsd::StagingFolder s(out, "a run dump", "trajectory.json", false);
+    std::ofstream(s.staging() + "/trajectory.json") << "{}";
+    CHECK_FALSE(fs::exists(out));
+  }  // not committed: nothing left
+  CHECK_FALSE(fs::exists(out));
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) entries += e.exists();
+  CHECK(entries == 0);
+  {
+    fsd::StagingFolder s(out, "a run dump", "trajectory.json", false);
+    std::ofstream(s.staging() + "/trajectory.json") << "{\"v\": 1}";
+    s.commit();
+  }
+  CHECK(fsd::readTextFile(out + "/trajectory.json") == "{\"v\": 1}");
+}
+
+TEST_CASE("the one --force rule", "[core][staging]") {
+  fsd::test::TempDir dir("core-force");
+  const std::string out = dir / "set";
+  fs::create_directories(out);
+  // An empty folder is fine without --force.
+  { fsd::StagingFolder s(out, "a data set folder", "manifest.json", false); }
+  std::ofstream(out + "/stale.txt") << "old";
+  CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", false); }) ==
+        out + ": already exists (use --force to replace it)");
+  CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", true); }) ==
+        out + ": expected a data set folder (with manifest.json) to replace, got a folder that is not one");
+  CHECK(fs::exists(out + "/stale.txt"));
+  std::ofstream(out + "/manifest.json") << "{}";
+  {
+    fsd::StagingFolder s(out, "a data set folder", "manifest.json", true);
+    std::ofstream(s.staging() + "/manifest.json") << "new";
+    s.commit();
+  }
+  CHECK_FALSE(fs::exists(out + "/stale.txt"));
+  CHECK(fsd::readTextFile(out + "/manifest.json") == "new");
+  std::ofstream(dir / "file") << "x";
+  CHECK(errorOf([&] { fsd::StagingFolder s(dir / "file", "a run dump", "trajectory.json", true); }) ==
+        dir / "file" + ": expected a folder for a run dump, got a file");
+  CHECK(errorOf([&] { fsd::StagingFolder s(dir / "no/such", "a run dump", "trajectory.json", true); })
+            .find("does not exist") != std::string::npos);
+}
+
+TEST_CASE("parallelEpisodes runs every index once, on every thread count", "[core][parallel]") {
+  for (int threads : {1, 2, 5}) {
+    std::vector<std::atomic<int>> hits(257);
+    fsd::ParallelOptions o;
+    o.threads = threads;
+    fsd::parallelEpisodes(257, o, [&](int worker, long long i) {
+      CHECK(worker >= 0);
+      CHECK(worker < threads);
+      ++hits[static_cast<std::size_t>(i)];
+    });
+    for (auto& h : hits) CHECK(h == 1);
+  }
+}
+
+TEST_CASE("parallelEpisodes reports the lowest failing index", "[core][parallel]") {
+  for (int threads : {1, 2, 4}) {
+    for (int round = 0; round < 20; ++round) {
+      fsd::ParallelOptions o;
+      o.threads = threads;
+      const std::string msg = errorOf([&] {
+        fsd::parallelEpisodes(100, o, [&](int, long long i) {
+          // Later failures are quicker, so that on several threads they are often seen first.
+          if (i == 40) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+          if (i == 40 || i == 41 || i == 90) throw fsd::Error("episode " + std::to_string(i));
+        });
+      });
+      CHECK(msg == "episode 40");
+    }
+  }
+}
+
+TEST_CASE("parallelEpisodes keeps a non-Error exception as it is", "[core][parallel]") {
+  fsd::ParallelOptions o;
+  o.threads = 2;
+  CHECK_THROWS_AS(fsd::parallelEpisodes(4, o, [](int, long long i) {
+                    if (i == 1) throw std::logic_error("bug");
+                  }),
+                  std::logic_error);
+  long long last = -1;
+  o.progress = [&](long long done, long long total) {
+    CHECK(total == 3);
+    CHECK(done >= last);
+    last = done;
+  };
+  fsd::parallelEpisodes(3, o, [](int, long long) {});
+}
