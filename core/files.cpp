@@ -5,27 +5,56 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <system_error>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/error.h"
 
 namespace fsd {
 
+namespace {
+const char* fileKind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISFIFO(mode)) return "a pipe";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+}  // namespace
+
 std::string readTextFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw Error(path + ": expected a file, got a directory");
+  // Only regular files: /dev/zero never ends and a pipe with no writer never opens.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    throw Error(path + ": cannot open: " + std::strerror(errno));
+  }
+  if (!S_ISREG(st.st_mode)) {
+    throw Error(path + ": expected a file, got " + fileKind(st.st_mode));
+  }
+  if (static_cast<unsigned long long>(st.st_size) > kMaxInputFileBytes) {
+    throw Error(path + ": expected a file of at most " + std::to_string(kMaxInputFileBytes >> 20) +
+                " MiB, got " + std::to_string(static_cast<unsigned long long>(st.st_size) >> 20) +
+                " MiB");
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(st.st_size));
+  char buf[1 << 16];
+  while (in.read(buf, sizeof buf) || in.gcount() > 0) {
+    bytes.append(buf, static_cast<std::size_t>(in.gcount()));
+    // A file that grows while it is read is cut off at the cap, not followed.
+    if (bytes.size() > kMaxInputFileBytes) {
+      throw Error(path + ": expected a file of at most " +
+                  std::to_string(kMaxInputFileBytes >> 20) + " MiB, got more");
+    }
+  }
   if (in.bad()) throw Error(path + ": cannot read: " + std::strerror(errno));
-  return ss.str();
+  return bytes;
 }
 
 void writeFileAtomic(const std::string& path, const std::string& bytes) {

@@ -7,6 +7,12 @@
 
 namespace fsd {
 
+// Every input file we read is far smaller (the 30,000-episode train split is ~60 MB); a larger
+// one is refused before it is read rather than allowed to take the machine's memory.
+inline constexpr unsigned long long kMaxInputFileBytes = 1ULL << 30;
+
+// A regular file's bytes; a directory, device, pipe or socket, or a file over
+// kMaxInputFileBytes, is refused with a one-line fsd::Error naming the path.
 std::string readTextFile(const std::string& path);
 void writeFileAtomic(const std::string& path, const std::string& bytes);
 // A path named inside a file is relative to that file (absolute paths stay as they are).

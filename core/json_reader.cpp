@@ -1,6 +1,9 @@
 #include "core/json_reader.h"
 
 #include <cmath>
+#include <functional>
+#include <set>
+#include <vector>
 
 namespace fsd::json {
 
@@ -17,11 +20,80 @@ std::string lineColumn(const std::string& text, std::size_t offset) {
   }
   return std::to_string(line) + ":" + std::to_string(col);
 }
+
+// Where the parser is, so that a duplicate key or a nesting too deep is named by its pointer.
+// nlohmann reports neither: it keeps the last of two equal keys, and its dump and copy of a
+// deeply nested value recurse until the stack overflows.
+class ParseGuard {
+ public:
+  ParseGuard(const std::string& label) : label_(label) {}
+
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        enterChild();
+        if (stack_.size() >= kMaxJsonDepth) {
+          throw Error(label_ + ": " + shortPointer() + ": expected at most " +
+                      std::to_string(kMaxJsonDepth) + " levels of nesting, got more");
+        }
+        stack_.push_back({event == E::object_start, {}, {}, -1});
+        break;
+      case E::key: {
+        Level& top = stack_.back();
+        top.key = parsed.get<std::string>();
+        if (!top.keys.insert(top.key).second) {
+          throw Error(label_ + ": " + shortPointer() + ": expected each key once, got a second \"" +
+                      (top.key.size() > 60 ? top.key.substr(0, 57) + "..." : top.key) + "\"");
+        }
+        break;
+      }
+      case E::value:
+        enterChild();
+        break;
+      case E::object_end:
+      case E::array_end:
+        stack_.pop_back();
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Level {
+    bool object;
+    std::set<std::string> keys;
+    std::string key;
+    long long index;
+  };
+  void enterChild() {
+    if (!stack_.empty() && !stack_.back().object) ++stack_.back().index;
+  }
+  // The pointer of the current position, its middle cut when it is long.
+  std::string shortPointer() const {
+    std::vector<std::string> parts;
+    for (const Level& l : stack_) parts.push_back(l.object ? l.key : std::to_string(l.index));
+    std::string out;
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      if (parts.size() > 8 && i == 4) {
+        out += "/...";
+        i = parts.size() - 3;
+      }
+      out = childPointer(out, parts[i]);
+    }
+    return out.empty() ? std::string("/") : out;
+  }
+  const std::string& label_;
+  std::vector<Level> stack_;
+};
+
 }  // namespace
 
 Json parse(const std::string& text, const std::string& label) {
   try {
-    return Json::parse(text);
+    ParseGuard guard(label);
+    return Json::parse(text, std::ref(guard));
   } catch (const nlohmann::json::out_of_range& e) {
     // 1e999 and the like: nlohmann refuses them without a position, so find the number.
     std::string what = e.what();

@@ -22,7 +22,13 @@ namespace fsd::json {
 // fields come back where they were.
 using Json = nlohmann::ordered_json;
 
-// Parses text; a syntax error becomes "LABEL:LINE:COL: invalid JSON: ...".
+// Deeper nesting than any of our formats uses (a world file needs 4 levels) is refused: a value
+// nested 100,000 levels deep would overflow the stack when it is copied or written back.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+// Parses text; a syntax error becomes "LABEL:LINE:COL: expected valid JSON, got ...". A key
+// that appears twice in one object, or nesting deeper than kMaxJsonDepth, is refused with its
+// pointer ("LABEL: /buildings/2: expected each key once, got a second \"height\"").
 Json parse(const std::string& text, const std::string& label);
 // `-3`, `"abc"`, `an object`, `an array of 2 items`, `null`, `true`: what a message says was found.
 std::string describe(const Json& value);

@@ -2,6 +2,8 @@
 // the command tree, runs it, and turns every failure into the one-line error of DESIGN.md.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <new>
 #include <iostream>
 #include <map>
 #include <vector>
@@ -46,6 +48,42 @@ void printLine(const std::string& line) {
   std::cout << line << '\n' << std::flush;
 }
 
+namespace {
+
+void printError(const std::string& message) {
+  std::cerr << "fsdvln: error: " << fsd::printable(message) << '\n';
+}
+
+int run(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    printError(std::string(e.what()) + " (see --help)");
+    return 2;
+  } catch (const fsd::Error& e) {
+    printError(e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    // An input too large for memory is bad input, not a bug in fsdvln.
+    printError("out of memory (an input larger than this machine can hold?)");
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
+    printError(e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    printError(std::string("internal error: ") + e.what());
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
 }  // namespace fsd::tools
 
 int main(int argc, char** argv) {
@@ -74,23 +112,10 @@ int main(int argc, char** argv) {
     e.setup(*parent);
   }
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "fsdvln: error: " << e.what() << " (see --help)\n";
-    return 2;
-  } catch (const fsd::Error& e) {
-    std::cerr << "fsdvln: error: " << e.what() << '\n';
-    return 1;
-  } catch (const std::exception& e) {
-    std::cerr << "fsdvln: error: internal error: " << e.what() << '\n';
-    return 3;
+  const int code = run(app, argc, argv);
+  if (const std::size_t dropped = fsd::warningsDropped()) {
+    std::cerr << "fsdvln: warning: " << dropped << " more warning" << (dropped == 1 ? "" : "s")
+              << " not shown\n";
   }
-  return 0;
+  return code;
 }
