@@ -2,23 +2,20 @@
 // header {name: {dtype, shape, data_offsets}} plus `__metadata__` (string -> string; our
 // configuration as a JSON string), padded with spaces to 8 bytes, then the tensors' bytes,
 // contiguous. Python's safetensors opens what we write and we open what it writes.
+//
+// Every problem is an fsd::Error with a one-line message "FILE: what is wrong", so that the
+// command line reports a bad model file like any other bad input (exit 1).
 #pragma once
 
 #include <cstdint>
 #include <map>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "agent/nn/param.h"
+#include "core/error.h"
 
 namespace fsd::nn {
-
-// Every model-file problem: a one-line message "FILE: what is wrong".
-class ModelFileError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 struct TensorRecord {
   std::string name;
@@ -51,10 +48,7 @@ void saveModel(const std::string& path, const ParamList<float>& params,
                const std::map<std::string, std::string>& metadata = {});
 // Fills every parameter from the file: names, dtypes and shapes must match exactly, with no
 // tensor missing or left over. Returns the metadata. Parameters are untouched on error.
-std::map<std::string, std::string> loadModel(const std::string& path, const ParamList<float>& params);
-
-// Writes to a temporary file in the same folder and renames it over `path`, so that a reader
-// never sees half a file; throws ModelFileError naming the file.
-void writeFileAtomically(const std::string& path, const std::string& bytes);
+std::map<std::string, std::string> loadModel(const std::string& path,
+                                             const ParamList<float>& params);
 
 }  // namespace fsd::nn

@@ -1,9 +1,10 @@
 // Model files: the published safetensors layout, byte for byte, and one-line errors.
 #include <catch2/catch.hpp>
-#include <cstdio>
 #include <fstream>
 
 #include "agent/nn/nn.h"
+#include "core/files.h"
+#include "support/support.h"
 
 using namespace fsd::nn;
 
@@ -20,8 +21,6 @@ const std::string kFixture =
     std::string("\x00\x00\x80\x3f\x00\x00\x00\xc0", 8) +
     std::string("\x00\x00\x00\x3f\x00\x00\x80\x3e\x00\x00\x80\xbf\x00\x00\x40\x40", 16);
 
-std::string tempPath(const std::string& name) { return "/tmp/fsdvln_test_nn_" + name; }
-
 void writeBytes(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary) << bytes;
 }
@@ -29,7 +28,7 @@ void writeBytes(const std::string& path, const std::string& bytes) {
 std::string errorOf(const std::string& bytes) {
   try {
     decodeSafetensors(bytes, "model.safetensors");
-  } catch (const ModelFileError& e) {
+  } catch (const fsd::Error& e) {
     return e.what();
   }
   return "";
@@ -40,7 +39,8 @@ std::string errorOf(const std::string& bytes) {
 TEST_CASE("A hand-written safetensors file loads, and our writer reproduces its bytes",
           "[nn][safetensors]") {
   REQUIRE(kFixture.size() == 8 + 152 + 24);
-  const std::string path = tempPath("fixture.safetensors");
+  const fsd::test::TempDir dir("nn-fixture");
+  const std::string path = dir / "fixture.safetensors";
   writeBytes(path, kFixture);
   Linear<float> lin(2, 2);
   ParamList<float> params;
@@ -53,13 +53,9 @@ TEST_CASE("A hand-written safetensors file loads, and our writer reproduces its 
   REQUIRE(lin.weight.value(0, 1) == 0.25f);  // row-major [out, in]
   REQUIRE(lin.weight.value(1, 0) == -1.0f);
   REQUIRE(lin.weight.value(1, 1) == 3.0f);
-  const std::string out = tempPath("rewritten.safetensors");
+  const std::string out = dir / "rewritten.safetensors";
   saveModel(out, params);  // "format": "pt" is added by default
-  std::ifstream in(out, std::ios::binary);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  REQUIRE(bytes == kFixture);
-  std::remove(path.c_str());
-  std::remove(out.c_str());
+  REQUIRE(fsd::readTextFile(out) == kFixture);
 }
 
 TEST_CASE("Metadata strings with quotes and control characters survive a round trip",
@@ -87,35 +83,38 @@ TEST_CASE("Truncated, corrupt and mismatched files fail with one line naming the
   CHECK_THAT(errorOf(badJson), Catch::StartsWith("model.safetensors: corrupt header at byte"));
   std::string badShape = kFixture;
   badShape.replace(badShape.find("[2,2]"), 5, "[2,3]");
-  CHECK_THAT(errorOf(badShape), Catch::Contains("tensor \"weight\": data_offsets [8, 24] do not hold shape [2, 3]"));
+  CHECK_THAT(errorOf(badShape),
+             Catch::Contains("tensor \"weight\": data_offsets [8, 24] do not hold shape [2, 3]"));
   std::string badType = kFixture;
   badType.replace(badType.find("F32"), 3, "F33");
   CHECK_THAT(errorOf(badType), Catch::Contains("unknown dtype \"F33\""));
-  for (const std::string& e : {errorOf(kFixture.substr(0, 100)), errorOf(badJson), errorOf(badShape)})
+  for (const std::string& e :
+       {errorOf(kFixture.substr(0, 100)), errorOf(badJson), errorOf(badShape)})
     CHECK(e.find('\n') == std::string::npos);
 
-  const std::string path = tempPath("mismatch.safetensors");
+  const fsd::test::TempDir dir("nn-mismatch");
+  const std::string path = dir / "mismatch.safetensors";
   writeBytes(path, kFixture);
   auto loadError = [&](Linear<float>& lin, const std::string& prefix) {
     ParamList<float> params;
     lin.addParams(prefix, params);
     try {
       loadModel(path, params);
-    } catch (const ModelFileError& e) {
+    } catch (const fsd::Error& e) {
       return std::string(e.what());
     }
     return std::string();
   };
   Linear<float> wide(3, 2), noBias(2, 2, false), renamed(2, 2);
-  CHECK(loadError(wide, "") == path + ": tensor \"weight\" has shape [2, 2], the model expects [2, 3]");
+  CHECK(loadError(wide, "") ==
+        path + ": tensor \"weight\" has shape [2, 2], the model expects [2, 3]");
   CHECK(loadError(noBias, "") == path + ": unexpected tensor \"bias\" (not in the model)");
   CHECK(loadError(renamed, "fc") == path + ": missing tensor \"fc.weight\"");
   CHECK(wide.weight.value.isZero());  // untouched on error
-  std::remove(path.c_str());
   try {
-    readSafetensors(tempPath("does-not-exist"));
+    readSafetensors(dir / "does-not-exist");
     FAIL("no error");
-  } catch (const ModelFileError& e) {
+  } catch (const fsd::Error& e) {
     CHECK_THAT(e.what(), Catch::Contains("cannot open"));
   }
 }
@@ -133,7 +132,8 @@ TEST_CASE("Save then load gives a model with identical outputs", "[nn][safetenso
   Rng rng(5), other(6);
   a.init(rng, false);
   b.init(other, false);
-  const std::string path = tempPath("dit.safetensors");
+  const fsd::test::TempDir dir("nn-dit");
+  const std::string path = dir / "dit.safetensors";
   saveModel(path, a.params(), {{"fsdvln.config", "{\"dim\":32}"}});
   const auto meta = loadModel(path, b.params());
   REQUIRE(meta.at("fsdvln.config") == "{\"dim\":32}");
@@ -145,7 +145,73 @@ TEST_CASE("Save then load gives a model with identical outputs", "[nn][safetenso
   REQUIRE(file.tensors.size() == a.params().size());
   bool found = false;
   for (const auto& t : file.tensors)
-    found = found || (t.name == "blocks.0.attn.k.weight" && t.shape == std::vector<std::int64_t>{32, 24});
+    found = found || (t.name == "blocks.0.attn.k.weight" &&
+                      t.shape == std::vector<std::int64_t>{32, 24});
   REQUIRE(found);
-  std::remove(path.c_str());
+}
+
+TEST_CASE("The header's bytes are pinned: key order, escaping, spacing and padding",
+          "[nn][safetensors]") {
+  // What the writer gave before it moved onto nlohmann/json; model files must not change.
+  SafetensorsData d;
+  d.metadata["fsdvln.config"] =
+      "{\"dim\": 256, \"name\": \"a\\\\b\"}\n\t\x01\x1f\x7f caf\xc3\xa9 / \xe2\x82\xac";
+  d.metadata["b"] = "";
+  d.metadata["a key \"q\""] = "x";
+  d.tensors.push_back({"x", "I64", {1}, std::string(8, '\x07')});
+  d.tensors.push_back({"w\xc3\xa9", "F32", {2, 3}, std::string(24, '\x01')});
+  d.tensors.push_back({"b", "F16", {3}, std::string(6, '\x02')});
+  d.tensors.push_back({"a", "F32", {}, std::string(4, '\x03')});
+  d.tensors.push_back({"z", "U8", {0}, std::string()});
+  d.tensors.push_back({"y", "BOOL", {5}, std::string(5, '\x01')});
+  const std::string header =
+      std::string(R"({"__metadata__":{"a key \"q\"":"x","b":"","fsdvln.config":)") +
+      R"("{\"dim\": 256, \"name\": \"a\\\\b\"}\n\t\u0001\u001f)" + "\x7f caf\xc3\xa9 / " +
+      "\xe2\x82\xac" + R"("},)" +
+      R"("x":{"dtype":"I64","shape":[1],"data_offsets":[0,8]},)" +
+      R"("a":{"dtype":"F32","shape":[],"data_offsets":[8,12]},)" +
+      "\"w\xc3\xa9\"" + R"(:{"dtype":"F32","shape":[2,3],"data_offsets":[12,36]},)" +
+      R"("b":{"dtype":"F16","shape":[3],"data_offsets":[36,42]},)" +
+      R"("z":{"dtype":"U8","shape":[0],"data_offsets":[42,42]},)" +
+      R"("y":{"dtype":"BOOL","shape":[5],"data_offsets":[42,47]}})" + std::string(7, ' ');
+  REQUIRE(header.size() == 464);
+  const std::string bytes = encodeSafetensors(d);
+  REQUIRE(bytes.substr(0, 8) == std::string("\xd0\x01\x00\x00\x00\x00\x00\x00", 8));
+  REQUIRE(bytes.substr(8, header.size()) == header);
+  REQUIRE(bytes.size() == 8 + header.size() + 47);
+  // No metadata: no __metadata__ entry at all.
+  REQUIRE(encodeSafetensors({}) == std::string("\x08\0\0\0\0\0\0\0{}      ", 16));
+}
+
+TEST_CASE("A corrupt model file is one fsd::Error line naming the file", "[nn][safetensors]") {
+  const fsd::test::TempDir dir("nn-corrupt");
+  Linear<float> lin(2, 2);
+  ParamList<float> params;
+  lin.addParams("", params);
+  auto loadError = [&](const std::string& bytes) {
+    const std::string path = dir / "bad.safetensors";
+    fsd::writeFileAtomic(path, bytes);
+    try {
+      loadModel(path, params);
+    } catch (const fsd::Error& e) {  // the command line turns it into exit code 1
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string path = dir / "bad.safetensors";
+  std::string badJson = kFixture;
+  badJson[8 + 15] = '#';
+  std::string duplicate = kFixture;
+  duplicate.replace(duplicate.find("\"bias\""), 6, "\"weight\"");
+  duplicate.erase(duplicate.size() - 24 - 3, 2);  // keep the header length: two fewer spaces
+  std::string notObject = kFixture;
+  notObject.replace(8, 1, "[");
+  for (const std::string& bytes : {kFixture.substr(0, 20), badJson, duplicate, notObject}) {
+    const std::string e = loadError(bytes);
+    CHECK_THAT(e, Catch::StartsWith(path + ": "));
+    CHECK(e.find('\n') == std::string::npos);
+  }
+  CHECK_THAT(loadError(badJson), Catch::StartsWith(path + ": corrupt header at byte 23: "));
+  CHECK(loadError(duplicate) == path + ": corrupt header: duplicate key \"weight\"");
+  CHECK_THAT(loadError(notObject), Catch::StartsWith(path + ": corrupt header"));
 }
