@@ -42,7 +42,7 @@ find_package(Threads REQUIRED)
 include(cmake/modules.cmake)
 
 # Dependency direction (DESIGN.md): core <- worlds <- sim <- instructions; worlds <- render;
-# core <- nn; {sim, render, instructions, nn} <- agent <- tools.
+# core <- nn; {sim, render, instructions, nn} <- agent <- bench <- tools.
 add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(sim)
@@ -50,6 +50,7 @@ add_subdirectory(render)
 add_subdirectory(instructions)
 add_subdirectory(agent/nn)
 add_subdirectory(agent)
+add_subdirectory(bench)
 add_subdirectory(tools)
 
 if(FSDVLN_TESTS)

@@ -17,6 +17,8 @@ fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructi
 fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
 fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent EXCLUDE "/agent/nn/"
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
+fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
+  LIBS bench nlohmann_json::nlohmann_json)
 # End-to-end tests of the command: they run the built `fsdvln` on the shipped data.
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY
   LIBS worlds nlohmann_json::nlohmann_json)

@@ -1,4 +1,4 @@
-#include "agent/bench.h"
+#include "bench/bench.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -7,20 +7,19 @@
 
 #include "core/error.h"
 #include "core/json_reader.h"
+#include "core/table.h"
+#include "core/text.h"
 #include "worlds/world_json.h"
 
-namespace fsd::agent {
+namespace fsd::bench {
 
-BenchParam param(const std::string& key, double value) { return {key, json::Json(value).dump()}; }
-BenchParam param(const std::string& key, long long value) {
-  return {key, json::Json(value).dump()};
-}
-BenchParam param(const std::string& key, int value) { return {key, json::Json(value).dump()}; }
-BenchParam param(const std::string& key, const std::string& value) {
-  return {key, json::Json(value).dump()};
-}
-BenchParam param(const std::string& key, const char* value) {
-  return param(key, std::string(value));
+BenchParam param(const std::string& key, double value) { return {key, value}; }
+BenchParam param(const std::string& key, long long value) { return {key, value}; }
+BenchParam param(const std::string& key, int value) { return {key, static_cast<long long>(value)}; }
+BenchParam param(const std::string& key, const std::string& value) { return {key, value}; }
+BenchParam param(const std::string& key, const char* value) { return {key, std::string(value)}; }
+BenchParam param(const std::string& key, std::vector<long long> value) {
+  return {key, std::move(value)};
 }
 
 double median(std::vector<double> v) {
@@ -54,11 +53,13 @@ std::string examplesDir() {
 }  // namespace
 
 std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
-                                    const std::string& suite) {
+                                           const std::string& suite) {
   namespace fs = std::filesystem;
   std::vector<BenchWorld> out;
   if (!files.empty()) {
-    for (const std::string& f : files) out.push_back({fs::path(f).stem().string(), worlds::loadWorld(f)});
+    for (const std::string& f : files) {
+      out.push_back({fs::path(f).stem().string(), worlds::loadWorld(f)});
+    }
     return out;
   }
   const fs::path dir = examplesDir();
@@ -93,6 +94,9 @@ std::string compilerName() {
   return "unknown";
 #endif
 }
+json::Json paramValue(const BenchParam& p) {
+  return std::visit([](const auto& v) { return json::Json(v); }, p.value);
+}
 }  // namespace
 
 std::string benchJson(const std::vector<BenchResult>& results) {
@@ -107,7 +111,7 @@ std::string benchJson(const std::vector<BenchResult>& results) {
     o["unit"] = r.unit;
     o["repeats"] = r.repeats;
     json::Json params = json::Json::object();
-    for (const BenchParam& p : r.params) params[p.key] = json::Json::parse(p.json);
+    for (const BenchParam& p : r.params) params[p.key] = paramValue(p);
     o["params"] = params;
     list.push_back(o);
   }
@@ -116,27 +120,22 @@ std::string benchJson(const std::vector<BenchResult>& results) {
 }
 
 std::string benchTable(const std::vector<BenchResult>& results) {
-  std::size_t width = 4;
-  for (const BenchResult& r : results) width = std::max(width, r.name.size());
-  std::string out;
-  char line[512];
-  std::snprintf(line, sizeof line, "%-*s %12s  %-9s %7s  %s\n", int(width), "name", "median",
-                "unit", "repeats", "params");
-  out += line;
+  using Align = Table::Align;
+  Table table({{"name", Align::Left, 4, 0},
+               {"median", Align::Right, 12, 1},
+               {"unit", Align::Left, 9, 2},
+               {"repeats", Align::Right, 7, 1},
+               {"params", Align::Left, 0, 2}});
   for (const BenchResult& r : results) {
     std::string params;
     for (const BenchParam& p : r.params) {
       if (!params.empty()) params += " ";
-      params += p.key + "=" + p.json;
+      params += p.key + "=" + paramValue(p).dump();
     }
-    std::snprintf(line, sizeof line, "%-*s %12.4g  %-9s %7d  %s\n", int(width), r.name.c_str(),
-                  r.value, r.unit.c_str(), r.repeats, params.c_str());
-    out += line;
+    table.addRow({r.name, format("%.4g", r.value), r.unit, std::to_string(r.repeats), params});
   }
-  std::snprintf(line, sizeof line, "build: %s, %s\n", nativeBuild() ? "native" : "portable",
-                compilerName().c_str());
-  out += line;
-  return out;
+  return table.text() + "build: " + (nativeBuild() ? "native" : "portable") + ", " +
+         compilerName() + "\n";
 }
 
-}  // namespace fsd::agent
+}  // namespace fsd::bench

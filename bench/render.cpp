@@ -1,16 +1,21 @@
-#include "agent/bench_render.h"
-
+// `fsdvln bench render`: first-person rendering speed per shipped world — frames per second at
+// 224x224 and 512x512 with the camera flying a loop through the city and every frame read back
+// into a cv::Mat (render.fps), the same without read-back (render.draw_fps, to tell drawing
+// from read-back), process CPU time per frame with read-back, all threads included
+// (render.cpu_ms_per_frame: the cost whatever else runs on the machine), world upload
+// (render.upload_ms) and mesh size (render.triangles). Every figure names the llvmpipe thread
+// count (LP_NUM_THREADS) in its params.
+//
+// Worlds: --world FILE when given, else the shipped examples (exampleBenchWorlds). --quick: one
+// world, 30 frames a repeat, 224x224 only.
 #include <cmath>
-#include <cstdlib>
 #include <ctime>
-#include <filesystem>
 
+#include "bench/suite.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
-#include "core/error.h"
-#include "worlds/world_json.h"
 
-namespace fsd::agent {
+namespace fsd::bench {
 namespace {
 
 // A loop through the city at rooftop height, looking ahead along it and swaying a little, so
@@ -24,11 +29,9 @@ worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
           a + worlds::kPi / 2 + sway};
 }
 
-}  // namespace
-
-std::vector<BenchResult> benchRender(const BenchOptions& options,
-                                     const std::vector<std::string>& world_files) {
-  const std::vector<BenchWorld> list = exampleBenchWorlds(world_files, options.quick, "render");
+std::vector<BenchResult> benchRender(const BenchOptions& options) {
+  const std::vector<BenchWorld> list =
+      exampleBenchWorlds(options.world_files, options.quick, "render");
   const int repeats = options.repeatsOr(7);
   const int frames = options.quick ? 30 : 300;
   const int threads = render::llvmpipeThreads();
@@ -79,7 +82,7 @@ std::vector<BenchResult> benchRender(const BenchOptions& options,
         }
       }
       auto params = common();
-      params.push_back({"size", "[" + std::to_string(size) + "," + std::to_string(size) + "]"});
+      params.push_back(param("size", std::vector<long long>{size, size}));
       params.push_back(param("frames", frames));
       results.push_back({"render.fps", median(with_read), "frames/s", repeats, params});
       results.push_back({"render.draw_fps", median(draw_only), "frames/s", repeats, params});
@@ -93,4 +96,11 @@ std::vector<BenchResult> benchRender(const BenchOptions& options,
   return results;
 }
 
-}  // namespace fsd::agent
+}  // namespace
+
+FSDVLN_BENCH_SUITE(30, "render",
+                   "First-person rendering per shipped world: frames/s at 224x224 and 512x512 "
+                   "with read-back, upload time, triangles (llvmpipe threads: LP_NUM_THREADS)",
+                   benchRender, true);
+
+}  // namespace fsd::bench

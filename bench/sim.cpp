@@ -1,28 +1,28 @@
-#include "agent/bench_sim.h"
-
-#include <cstdlib>
-#include <filesystem>
-#include <random>
-
+// `fsdvln bench sim`: the simulator core's speed per shipped world — occupancy tree build
+// (sim.octree_build_ms, sim.octree_mb), swept move check (sim.sweep_us), ray-cast depth
+// (sim.depth_ms at 64x64 and 224x224, and 64x64 on two threads), clearance (sim.clearance_us)
+// and steps per second without rendering (sim.steps_per_s). Medians over repeats.
+//
+// Worlds: worlds/examples/demo.json and worlds/examples/<style>.json where they exist (looked
+// up under $FSDVLN_EXAMPLES, then ./worlds/examples and its parents, then the source tree); a
+// style without a file is skipped. --quick: the demo world only, 3 repeats.
+#include "bench/suite.h"
+#include "core/random.h"
 #include "sim/simulator.h"
-#include "worlds/generator.h"
-#include "worlds/world_json.h"
+#include "worlds/geometry.h"
 
-namespace fsd::agent {
-
+namespace fsd::bench {
 namespace {
 
-// Uniform in [0, 1) from the raw 64 bits: byte-stable across standard libraries.
-double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
 // Random points where the UAV may be: inside the bounds, above the ground, clear of buildings.
-std::vector<worlds::Vec3> freePoints(const sim::Simulator& s, std::size_t count, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
+std::vector<worlds::Vec3> freePoints(const sim::Simulator& s, std::size_t count,
+                                     std::uint64_t seed) {
+  Rng rng(seed);
   const auto& b = s.world().bounds;
   std::vector<worlds::Vec3> out;
   for (int tries = 0; out.size() < count && tries < 100000; ++tries) {
-    const worlds::Vec3 p{b.min.x + uniform(rng) * (b.max.x - b.min.x),
-                         b.min.y + uniform(rng) * (b.max.y - b.min.y), 2 + uniform(rng) * 58};
+    const worlds::Vec3 p{b.min.x + rng.uniform() * (b.max.x - b.min.x),
+                         b.min.y + rng.uniform() * (b.max.y - b.min.y), 2 + rng.uniform() * 58};
     if (!s.collisionWorld().overlap(p)) out.push_back(p);
   }
   return out;
@@ -32,8 +32,6 @@ std::vector<BenchParam> worldParams(const BenchWorld& w) {
   return {param("world", w.name),
           param("buildings", static_cast<long long>(w.world.buildings.size()))};
 }
-
-}  // namespace
 
 std::vector<BenchResult> benchSim(const BenchOptions& options) {
   const int repeats = options.repeatsOr(11);
@@ -60,10 +58,10 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
 
     const auto points = freePoints(simulator, 1000, 7);
     if (points.empty()) continue;
-    std::mt19937_64 rng(11);
+    Rng rng(11);
     std::vector<worlds::Vec3> ends;
     for (const auto& p : points) {
-      const double yaw = uniform(rng) * 2 * worlds::kPi;
+      const double yaw = rng.uniform() * 2 * worlds::kPi;
       ends.push_back(p + worlds::Vec3{9 * std::cos(yaw), 9 * std::sin(yaw), 0});
     }
     int blocked = 0;
@@ -82,11 +80,12 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
       const std::size_t images = size == 64 ? 50 : 10;
       const auto depth_ms = timeRepeats(repeats, [&] {
         for (std::size_t i = 0; i < images; ++i) {
-          const worlds::Pose pose{points[i % points.size()], uniform(rng) * 2 * worlds::kPi};
+          const worlds::Pose pose{points[i % points.size()], rng.uniform() * 2 * worlds::kPi};
           simulator.castDepthImage(pose, camera);
         }
       });
-      auto depthParams = withParam(param("size", std::to_string(size) + "x" + std::to_string(size)));
+      auto depthParams =
+          withParam(param("size", std::to_string(size) + "x" + std::to_string(size)));
       depthParams.push_back(param("threads", 1));
       results.push_back({"sim.depth_ms", median(depth_ms) / images, "ms", repeats, depthParams});
     }
@@ -100,10 +99,10 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
       worlds::CameraConfig camera;
       camera.width = camera.height = 64;
       const std::size_t images = 50;
-      std::mt19937_64 rng2(11);
+      Rng rng2(11);
       const auto depth_ms = timeRepeats(repeats, [&] {
         for (std::size_t i = 0; i < images; ++i) {
-          const worlds::Pose pose{points[i % points.size()], uniform(rng2) * 2 * worlds::kPi};
+          const worlds::Pose pose{points[i % points.size()], rng2.uniform() * 2 * worlds::kPi};
           map2.castDepthImage(pose, camera);
         }
       });
@@ -123,11 +122,11 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
     long long steps = 0;
     const auto steps_ms = timeRepeats(repeats, [&] {
       steps = 0;
-      std::mt19937_64 actions(13);
+      Rng actions(13);
       for (std::size_t i = 0; i < 100; ++i) {
         simulator.reset({points[i % points.size()], 0});
         while (!simulator.done()) {
-          const auto a = sim::actionFromId(1 + static_cast<int>(actions() % 7));
+          const auto a = sim::actionFromId(1 + static_cast<int>(actions.next() % 7));
           simulator.step(*a);
           ++steps;
         }
@@ -140,4 +139,11 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
   return results;
 }
 
-}  // namespace fsd::agent
+}  // namespace
+
+FSDVLN_BENCH_SUITE(20, "sim",
+                   "Simulator core per shipped world: octree build, swept move, depth images, "
+                   "clearance, steps per second",
+                   benchSim);
+
+}  // namespace fsd::bench

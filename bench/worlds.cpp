@@ -1,9 +1,12 @@
-#include "agent/bench_worlds.h"
-
+// `fsdvln bench worlds`: how long the city generator takes per style (worlds.generate_ms) and
+// how long validating the default downtown city takes (worlds.validate_ms). Default 21 repeats
+// per figure; --quick uses a 300 m city and 3 repeats.
+#include "bench/suite.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 
-namespace fsd::agent {
+namespace fsd::bench {
+namespace {
 
 std::vector<BenchResult> benchWorlds(const BenchOptions& options) {
   const int repeats = options.repeatsOr(21);
@@ -41,4 +44,9 @@ std::vector<BenchResult> benchWorlds(const BenchOptions& options) {
   return results;
 }
 
-}  // namespace fsd::agent
+}  // namespace
+
+FSDVLN_BENCH_SUITE(10, "worlds", "City generation per style and world validation (milliseconds)",
+                   benchWorlds);
+
+}  // namespace fsd::bench

@@ -1,21 +1,24 @@
-// Speed figures for `fsdvln bench SUITE`: one result per figure, the value a median over
-// repeats, printed as a table or as `fsdvln.bench/1` JSON (DESIGN.md). Each suite lives in
-// agent/bench_<suite>.cpp and returns its results; timing is done here, never in tests.
+// The harness of `fsdvln bench SUITE`: one result per figure, the value a median over repeats,
+// printed as a table or as `fsdvln.bench/1` JSON (DESIGN.md). Suites live one per file in bench/
+// and join the command through bench/suite.h; timing is done here, never in tests.
 #pragma once
 
 #include <chrono>
 #include <functional>
 #include <string>
-#include <utility>
+#include <variant>
 #include <vector>
 
 #include "worlds/world.h"
 
-namespace fsd::agent {
+namespace fsd::bench {
 
 struct BenchParam {
+  // The JSON types a figure's parameters take: a count, a measure, a word, a size [w, h].
+  // Integers and reals stay apart so that 300 and 300.0 print as they were given.
+  using Value = std::variant<long long, double, std::string, std::vector<long long>>;
   std::string key;
-  std::string json;  // the value as JSON text: 300, "downtown", [224,224]
+  Value value;
 };
 
 struct BenchResult {
@@ -29,6 +32,7 @@ struct BenchResult {
 struct BenchOptions {
   int repeats = 0;   // 0: each figure's own default
   bool quick = false;  // fewer repeats and smaller inputs, for smoke tests of the command
+  std::vector<std::string> world_files;  // --world, for the suites that take it
   int repeatsOr(int fallback) const { return repeats > 0 ? repeats : (quick ? 3 : fallback); }
 };
 
@@ -37,6 +41,7 @@ BenchParam param(const std::string& key, long long value);
 BenchParam param(const std::string& key, int value);
 BenchParam param(const std::string& key, const std::string& value);
 BenchParam param(const std::string& key, const char* value);
+BenchParam param(const std::string& key, std::vector<long long> value);
 
 double median(std::vector<double> values);
 
@@ -49,14 +54,15 @@ struct BenchWorld {
 };
 
 // The worlds a suite measures: `files` when given, else the shipped examples (demo and one per
-// style) from $FSDVLN_EXAMPLES, ./worlds/examples (or a parent's), or the source tree; only the
-// first with `quick`. Throws fsd::Error naming `suite` when there are none.
+// style; a style without a file is skipped) from $FSDVLN_EXAMPLES, ./worlds/examples (or a
+// parent's), or the source tree; only the first with `quick`. Throws fsd::Error naming `suite`
+// when there are none.
 std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
-                                    const std::string& suite);
+                                           const std::string& suite);
 
 // `fsdvln.bench/1`: {schema, build {native, compiler}, results: [...]}, ending in a newline.
 std::string benchJson(const std::vector<BenchResult>& results);
-// The same figures as an aligned table.
+// The same figures as an aligned table, then a line naming the build.
 std::string benchTable(const std::vector<BenchResult>& results);
 
-}  // namespace fsd::agent
+}  // namespace fsd::bench

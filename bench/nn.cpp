@@ -1,14 +1,17 @@
-#include "agent/bench_nn.h"
-
+// `fsdvln bench nn`: the neural core's speed on one core. nn.train_gflops is the training
+// throughput of a DiT-shaped stack (forward + backward + AdamW, counting 2 x multiply-adds of
+// the matrix products); nn.dit_infer_ms is one fast-system inference call (K denoising passes
+// with the context's keys/values computed once), nn.dit_infer_cached_ms the same with the keys
+// and values kept from the previous call, nn.dit_infer_bf16_ms with bfloat16 weight products.
 #include <time.h>
 
 #include <Eigen/Core>
 #include <algorithm>
 
 #include "agent/nn/nn.h"
+#include "bench/suite.h"
 
-namespace fsd::agent {
-
+namespace fsd::bench {
 namespace {
 
 // The machine is shared: next to each wall-clock median we give the median CPU time of this
@@ -90,7 +93,8 @@ BenchResult benchTrain(const BenchOptions& options) {
   return {"nn.train_gflops", gflops, "GFLOP/s", repeats,
           {param("dim", s.dim), param("heads", s.heads), param("blocks", s.blocks),
            param("mlp_hidden", s.mlpHidden), param("batch", s.batch), param("tokens", s.tokens),
-           param("context_tokens", s.contextTokens), param("params", (long long)nn::countParams(params)),
+           param("context_tokens", s.contextTokens),
+           param("params", static_cast<long long>(nn::countParams(params))),
            param("step_ms", median(ms)), param("cpu_gflops", flops / (median(cpu) * 1e6)),
            param("threads", 1)}};
 }
@@ -138,10 +142,10 @@ std::vector<BenchResult> benchInfer(const BenchOptions& options) {
       fullCpu);
   const auto cached = timeRepeatsCpu(repeats, denoise, cachedCpu);
   const std::vector<BenchParam> params = {
-      param("dim", dim), param("heads", heads), param("blocks", blocks), param("mlp_hidden", hidden),
-      param("attention", "cross,self alternating"), param("tokens", "1 state + 1 action + 4 history"),
-      param("context_tokens", contextTokens), param("K", K), param("threads", 1),
-      param("precision", "float32")};
+      param("dim", dim), param("heads", heads), param("blocks", blocks),
+      param("mlp_hidden", hidden), param("attention", "cross,self alternating"),
+      param("tokens", "1 state + 1 action + 4 history"), param("context_tokens", contextTokens),
+      param("K", K), param("threads", 1), param("precision", "float32")};
   // The same call with bfloat16 weight products, and its error against the float outputs.
   nn::DiTInference::Config bc;
   bc.bf16 = true;
@@ -177,12 +181,11 @@ std::vector<BenchResult> benchInfer(const BenchOptions& options) {
   bf16Params.back() = param("precision", "bfloat16 weight products, float accumulation");
   bf16Params.push_back(param("cpu_ms", median(bf16Cpu)));
   bf16Params.push_back(param("max_rel_err_vs_f32", maxRef > 0 ? maxErr / maxRef : 0.0));
-  bf16Params.push_back(param("supported", nn::bf16Supported() ? "avx512_bf16" : "portable fallback"));
+  bf16Params.push_back(
+      param("supported", nn::bf16Supported() ? "avx512_bf16" : "portable fallback"));
   out.push_back({"nn.dit_infer_bf16_ms", median(bf16Full), "ms", repeats, bf16Params});
   return out;
 }
-
-}  // namespace
 
 std::vector<BenchResult> benchNn(const BenchOptions& options) {
   Eigen::setNbThreads(1);
@@ -192,4 +195,10 @@ std::vector<BenchResult> benchNn(const BenchOptions& options) {
   return results;
 }
 
-}  // namespace fsd::agent
+}  // namespace
+
+FSDVLN_BENCH_SUITE(40, "nn",
+                   "Neural core on one core: DiT training GFLOP/s, fast-system inference ms",
+                   benchNn);
+
+}  // namespace fsd::bench

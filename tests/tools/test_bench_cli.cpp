@@ -1,0 +1,47 @@
+// `fsdvln bench`: the suites from the registry, their shared flags, and the JSON they print.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "tools/run_command.h"
+
+using fsd::test::runFsdvln;
+
+TEST_CASE("bench --help lists every suite, and only render takes --world", "[tools][bench]") {
+  const auto help = runFsdvln("bench --help");
+  REQUIRE(help.exit_code == 0);
+  for (const char* suite : {"worlds", "sim", "render", "nn"}) {
+    CHECK_THAT(help.out, Catch::Contains(std::string("\n  ") + suite + " "));
+  }
+  for (const char* suite : {"worlds", "sim", "render", "nn"}) {
+    const auto r = runFsdvln(std::string("bench ") + suite + " --help");
+    REQUIRE(r.exit_code == 0);
+    for (const char* flag : {"--json", "--repeats", "--quick", "--out"}) {
+      CHECK_THAT(r.out, Catch::Contains(flag));
+    }
+    CHECK((r.out.find("--world") != std::string::npos) == (std::string(suite) == "render"));
+  }
+  CHECK(runFsdvln("bench sim --world x.json").exit_code == 2);
+}
+
+TEST_CASE("bench worlds --quick prints fsdvln.bench/1 and --out writes the same",
+          "[tools][bench]") {
+  // tools/run_command.h and support/support.h do not go together (both define sourcePath), so
+  // the output file gets a pid-unique name of its own.
+  namespace fs = std::filesystem;
+  const fs::path out =
+      fs::temp_directory_path() / ("fsdvln-test-bench-cli-" + std::to_string(getpid()) + ".json");
+  const auto r = runFsdvln("bench worlds --quick --json --out '" + out.string() + "'");
+  const std::string written = fsd::test::slurp(out);
+  fs::remove(out);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out == written);
+  const auto doc = nlohmann::json::parse(r.out);
+  CHECK(doc["schema"] == "fsdvln.bench/1");
+  REQUIRE(doc["results"].size() == 6);
+  CHECK(doc["results"][0]["params"]["style"] == "downtown");
+  const auto table = runFsdvln("bench worlds --quick");
+  REQUIRE(table.exit_code == 0);
+  CHECK_THAT(table.out, Catch::StartsWith("name                     median  unit      repeats  "
+                                          "params\nworlds.generate_ms "));
+}
