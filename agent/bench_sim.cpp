@@ -94,7 +94,7 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
       // The same 64 x 64 images with rows split over two threads (OccupancyConfig::threads):
       // the image is identical; whether it is faster depends on what else the cores are doing.
       sim::OccupancyConfig two;
-      two.resolution_m = simulator.config().octree_resolution;
+      two.resolution_m = simulator.config().occupancy.resolution_m;
       two.threads = 2;
       const sim::OccupancyMap map2(simulator.primitives(), two);
       worlds::CameraConfig camera;

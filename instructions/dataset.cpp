@@ -1,22 +1,19 @@
 #include "instructions/dataset.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <chrono>
 #include <filesystem>
 #include <memory>
-#include <mutex>
-#include <thread>
 
-#include <unistd.h>
-
-#include "core/random.h"
-#include "instructions/tokenizer.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/staging.h"
+#include "instructions/tokenizer.h"
+#include "sim/simulator_json.h"
 #include "worlds/world_json.h"
 
 namespace fsd::instructions {
@@ -27,8 +24,8 @@ using json::Json;
 namespace {
 
 struct WorldEntry {
-  std::string source;   // as given
-  std::string file;     // relative to the data set: worlds/NAME.json
+  std::string source;  // as given
+  std::string file;    // relative to the data set: worlds/NAME.json
   worlds::World world;
   bool unseen = false;
   long long episodes = 0;
@@ -51,15 +48,8 @@ std::string worldFileName(const std::string& source, std::vector<std::string>& t
   return "worlds/" + name;
 }
 
-long long roundCount(double x) { return static_cast<long long>(std::llround(x)); }
-
-Json simulatorJson(const sim::Simulator::Config& c) {
-  return Json{{"uav_radius", c.uav_radius},
-              {"horizontal_speed", c.horizontal_speed},
-              {"vertical_speed", c.vertical_speed},
-              {"yaw_rate_deg", c.yaw_rate_deg},
-              {"contact_margin", c.contact_margin},
-              {"octree_resolution", c.octree_resolution}};
+long long roundCount(double x) {
+  return static_cast<long long>(std::llround(x));
 }
 
 Json plannerJson(const EpisodeConfig& e) {
@@ -104,46 +94,21 @@ void add(BuildCounters& a, const BuildCounters& b) {
   a.expanded += b.expanded;
 }
 
-// The output folder's final place: an existing one is replaced only with --force, after the new
-// one is complete, so that an interrupted build never leaves a half-written data set behind.
-void moveIntoPlace(const fs::path& tmp, const fs::path& out) {
-  std::error_code ec;
-  if (fs::exists(out, ec)) {
-    const fs::path old = out.string() + ".old-" + std::to_string(getpid());
-    fs::rename(out, old, ec);
-    if (ec) throw Error(out.string() + ": cannot replace: " + ec.message());
-    fs::rename(tmp, out, ec);
-    if (ec) throw Error(out.string() + ": cannot write: " + ec.message());
-    fs::remove_all(old, ec);
-  } else {
-    fs::rename(tmp, out, ec);
-    if (ec) throw Error(out.string() + ": cannot write: " + ec.message());
-  }
-}
-
 }  // namespace
 
 DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress) {
   DatasetSummary summary;
   if (config.worlds.empty()) throw Error("--worlds: expected at least one world file");
-  if (config.episodes < 1) throw Error("--episodes: expected a positive count, got " + std::to_string(config.episodes));
-  if (config.out.empty()) throw Error("--out: expected a folder");
+  if (config.episodes < 1) {
+    throw Error("--episodes: expected a positive count, got " + std::to_string(config.episodes));
+  }
   if (!(config.val_seen_fraction >= 0) || !(config.val_unseen_fraction >= 0) ||
       config.val_seen_fraction + config.val_unseen_fraction >= 1) {
     throw Error("split fractions: expected val_seen + val_unseen below 1");
   }
-  const fs::path out = fs::path(config.out).lexically_normal();
-  std::error_code ec;
-  if (fs::exists(out, ec) && !config.force) {
-    throw Error(out.string() + ": already exists (use --force to replace it)");
-  }
-  // --force replaces a data set, never some other folder that a typo named.
-  if (fs::exists(out, ec) &&
-      (!fs::is_directory(out, ec) ||
-       (!fs::is_empty(out, ec) && !fs::exists(out / "manifest.json", ec)))) {
-    throw Error(out.string() + ": expected a data set folder (with manifest.json) to replace, got " +
-                (fs::is_directory(out, ec) ? "a folder that is not one" : "a file"));
-  }
+  // Checks the --force rule before any work.
+  StagingFolder out(config.out, "a data set folder", "manifest.json", config.force);
+  const fs::path staging(out.staging());
 
   std::vector<WorldEntry> worlds;
   std::vector<std::string> names;
@@ -156,10 +121,13 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
     worlds.push_back(std::move(w));
   }
   std::vector<int> seen, unseen;
-  for (std::size_t i = 0; i < worlds.size(); ++i) (worlds[i].unseen ? unseen : seen).push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < worlds.size(); ++i) {
+    (worlds[i].unseen ? unseen : seen).push_back(static_cast<int>(i));
+  }
   const std::string style(worlds::toString(config.unseen_style));
   if (seen.empty()) {
-    throw Error("--worlds: every world has the unseen style " + style + ": none is left for training");
+    throw Error("--worlds: every world has the unseen style " + style +
+                ": none is left for training");
   }
   if (unseen.empty()) {
     summary.warnings.push_back("no world has the unseen style " + style + ": val_unseen is empty");
@@ -170,7 +138,10 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
   counts[2] = unseen.empty() ? 0 : roundCount(n * config.val_unseen_fraction);
   counts[1] = roundCount(n * config.val_seen_fraction);
   counts[0] = n - counts[1] - counts[2];
-  if (counts[0] < 1) throw Error("--episodes: expected enough episodes for a training split, got " + std::to_string(n));
+  if (counts[0] < 1) {
+    throw Error("--episodes: expected enough episodes for a training split, got " +
+                std::to_string(n));
+  }
 
   // Global index order: train, val_seen, val_unseen; within a split, contiguous blocks per
   // world, so that a thread keeps one simulator for many episodes.
@@ -179,140 +150,115 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
   for (int s = 0; s < 3; ++s) {
     const std::vector<int>& pool = s == 2 ? unseen : seen;
     for (long long j = 0; j < counts[s]; ++j) {
-      const int w = pool[static_cast<std::size_t>(j * static_cast<long long>(pool.size()) / counts[s])];
+      const int w =
+          pool[static_cast<std::size_t>(j * static_cast<long long>(pool.size()) / counts[s])];
       jobs.push_back({s, w, j});
       ++worlds[static_cast<std::size_t>(w)].episodes;
     }
   }
 
-  std::vector<std::optional<sim::Episode>> results(jobs.size());
-  std::atomic<long long> next{0}, done{0};
-  std::atomic<bool> failed{false};
-  std::mutex mutex;
-  long long first_failure = -1;
-  std::string failure_message;
-  std::vector<BuildCounters> counters(static_cast<std::size_t>(std::max(1, config.threads)));
-
-  auto worker = [&](int t) {
-    int current = -1;
+  // Per thread, the simulator of the world it last worked in (one at a time keeps memory flat)
+  // and its counters.
+  struct Worker {
+    int world = -1;
     std::unique_ptr<sim::Simulator> simulator;
     std::unique_ptr<EpisodeBuilder> builder;
-    while (!failed) {
-      const long long i = next++;
-      if (i >= static_cast<long long>(jobs.size())) break;
-      const Job& job = jobs[static_cast<std::size_t>(i)];
-      try {
-        if (job.world != current) {
-          builder.reset();
-          simulator.reset();  // one simulator at a time per thread keeps memory flat
-          simulator = std::make_unique<sim::Simulator>(worlds[static_cast<std::size_t>(job.world)].world,
-                                                       config.simulator);
-          builder = std::make_unique<EpisodeBuilder>(*simulator, config.episode);
-          current = job.world;
-        }
-        auto e = builder->build(mixSeed(config.seed, static_cast<std::uint64_t>(i)),
-                                &counters[static_cast<std::size_t>(t)]);
-        if (!e) {
-          throw Error(worlds[static_cast<std::size_t>(job.world)].source + ": no episode found in " +
-                      std::to_string(config.episode.attempts) +
-                      " attempts (too few landmarks, streets or free space?)");
-        }
-        char id[64];
-        std::snprintf(id, sizeof id, "%s_%06lld", kSplitNames[job.split], job.index_in_split);
-        e->episode_id = id;
-        e->split = kSplitNames[job.split];
-        e->world = worlds[static_cast<std::size_t>(job.world)].file;
-        results[static_cast<std::size_t>(i)] = std::move(e);
-      } catch (const std::exception& ex) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (first_failure < 0 || i < first_failure) {
-          first_failure = i;
-          failure_message = ex.what();
-        }
-        failed = true;
-      }
-      ++done;
-    }
+    BuildCounters counters;
   };
-
-  const int threads = std::max(1, config.threads);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker, t);
-  for (int tick = 0; done < n && !failed; ++tick) {
-    if (progress && tick % 5 == 0) progress(done, n);
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  for (auto& th : pool) th.join();
-  if (failed) throw Error(failure_message);
+  ParallelOptions options;
+  options.threads = std::max(1, config.threads);
+  options.progress = progress;
+  std::vector<Worker> workers(static_cast<std::size_t>(options.threads));
+  std::vector<std::optional<sim::Episode>> results(jobs.size());
+  parallelEpisodes(n, options, [&](int t, long long i) {
+    Worker& w = workers[static_cast<std::size_t>(t)];
+    const Job& job = jobs[static_cast<std::size_t>(i)];
+    const WorldEntry& world = worlds[static_cast<std::size_t>(job.world)];
+    if (job.world != w.world) {
+      w.builder.reset();
+      w.simulator.reset();
+      w.simulator = std::make_unique<sim::Simulator>(world.world, config.simulator);
+      w.builder = std::make_unique<EpisodeBuilder>(*w.simulator, config.episode);
+      w.world = job.world;
+    }
+    auto e = w.builder->build(mixSeed(config.seed, static_cast<std::uint64_t>(i)), &w.counters);
+    if (!e) {
+      throw Error(world.source + ": no episode found in " +
+                  std::to_string(config.episode.attempts) +
+                  " attempts (too few landmarks, streets or free space?)");
+    }
+    char id[64];
+    std::snprintf(id, sizeof id, "%s_%06lld", kSplitNames[job.split], job.index_in_split);
+    e->episode_id = id;
+    e->split = kSplitNames[job.split];
+    e->world = world.file;
+    results[static_cast<std::size_t>(i)] = std::move(e);
+  });
   if (progress) progress(n, n);
-  for (const auto& c : counters) add(summary.counters, c);
+  for (const Worker& w : workers) add(summary.counters, w.counters);
 
-  // Everything goes into a temporary sibling folder first, renamed into place at the end.
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec)) throw Error(out.string() + ": cannot write: folder " + parent.string() + " does not exist");
-  const fs::path tmp = parent / ("." + out.filename().string() + ".tmp-" + std::to_string(getpid()));
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp / "worlds", ec);
-  if (ec) throw Error(tmp.string() + ": cannot create: " + ec.message());
-  try {
-    for (const WorldEntry& w : worlds) writeFileAtomic((tmp / w.file).string(), readTextFile(w.source));
-    std::vector<std::string> train_texts;
-    std::size_t k = 0;
-    for (int s = 0; s < 3; ++s) {
-      std::vector<sim::Episode> split;
-      split.reserve(static_cast<std::size_t>(counts[s]));
-      for (long long j = 0; j < counts[s]; ++j, ++k) {
-        split.push_back(std::move(*results[k]));
-        if (s == 0) train_texts.push_back(split.back().instruction);
-      }
-      sim::saveEpisodes(split, (tmp / (std::string(kSplitNames[s]) + ".jsonl")).string());
-      summary.counts[s] = counts[s];
-    }
-    const Tokenizer vocab = Tokenizer::build(train_texts);
-    vocab.save((tmp / "vocab.json").string());
-    summary.vocab_size = vocab.size();
-
-    Json manifest;
-    manifest["schema"] = kManifestSchema;
-    manifest["tool"] = kDatasetTool;
-    manifest["seed"] = config.seed;
-    manifest["episodes"] = n;
-    manifest["unseen_style"] = style;
-    manifest["fractions"] = {{"val_seen", config.val_seen_fraction}, {"val_unseen", config.val_unseen_fraction}};
-    Json splits = Json::object();
-    for (int s = 0; s < 3; ++s) {
-      Json ws = Json::array();
-      for (const WorldEntry& w : worlds) {
-        if (w.unseen == (s == 2)) ws.push_back(w.file);
-      }
-      splits[kSplitNames[s]] = {{"file", std::string(kSplitNames[s]) + ".jsonl"}, {"episodes", counts[s]}, {"worlds", ws}};
-    }
-    manifest["splits"] = splits;
-    Json wl = Json::array();
-    for (const WorldEntry& w : worlds) {
-      wl.push_back({{"file", w.file},
-                    {"name", w.world.name},
-                    {"style", w.world.style ? std::string(worlds::toString(*w.world.style)) : std::string("none")},
-                    {"role", w.unseen ? "val_unseen" : "train+val_seen"},
-                    {"buildings", w.world.buildings.size()},
-                    {"episodes", w.episodes}});
-    }
-    manifest["worlds"] = wl;
-    manifest["simulator"] = simulatorJson(config.simulator);
-    manifest["planner"] = plannerJson(config.episode);
-    manifest["episode"] = episodeJson(config.episode);
-    manifest["vocab"] = {{"file", "vocab.json"}, {"size", vocab.size()}, {"built_from", "train"}};
-    const BuildCounters& c = summary.counters;
-    manifest["attempts"] = {{"total", c.attempts}, {"no_goal", c.no_goal}, {"no_start", c.no_start},
-                            {"no_path", c.no_path}, {"bad_length", c.bad_length},
-                            {"straight_redrawn", c.straight}, {"replay_failed", c.replay},
-                            {"expanded_nodes", c.expanded}};
-    writeFileAtomic((tmp / "manifest.json").string(), json::dumpReadable(manifest));
-    moveIntoPlace(tmp, out);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
+  std::error_code ec;
+  fs::create_directories(staging / "worlds", ec);
+  if (ec) throw Error(config.out + ": cannot write: " + ec.message());
+  for (const WorldEntry& w : worlds) {
+    writeFileAtomic((staging / w.file).string(), readTextFile(w.source));
   }
+  std::vector<std::string> train_texts;
+  std::size_t k = 0;
+  for (int s = 0; s < 3; ++s) {
+    std::vector<sim::Episode> split;
+    split.reserve(static_cast<std::size_t>(counts[s]));
+    for (long long j = 0; j < counts[s]; ++j, ++k) {
+      split.push_back(std::move(*results[k]));
+      if (s == 0) train_texts.push_back(split.back().instruction);
+    }
+    sim::saveEpisodes(split, (staging / (std::string(kSplitNames[s]) + ".jsonl")).string());
+    summary.counts[s] = counts[s];
+  }
+  const Tokenizer vocab = Tokenizer::build(train_texts);
+  vocab.save((staging / "vocab.json").string());
+  summary.vocab_size = vocab.size();
+
+  Json manifest;
+  manifest["schema"] = kManifestSchema;
+  manifest["tool"] = kDatasetTool;
+  manifest["seed"] = config.seed;
+  manifest["episodes"] = n;
+  manifest["unseen_style"] = style;
+  manifest["fractions"] = {{"val_seen", config.val_seen_fraction},
+                           {"val_unseen", config.val_unseen_fraction}};
+  Json splits = Json::object();
+  for (int s = 0; s < 3; ++s) {
+    Json ws = Json::array();
+    for (const WorldEntry& w : worlds) {
+      if (w.unseen == (s == 2)) ws.push_back(w.file);
+    }
+    splits[kSplitNames[s]] = {
+        {"file", std::string(kSplitNames[s]) + ".jsonl"}, {"episodes", counts[s]}, {"worlds", ws}};
+  }
+  manifest["splits"] = splits;
+  Json wl = Json::array();
+  for (const WorldEntry& w : worlds) {
+    wl.push_back({{"file", w.file},
+                  {"name", w.world.name},
+                  {"style", w.world.style ? std::string(worlds::toString(*w.world.style))
+                                          : std::string("none")},
+                  {"role", w.unseen ? "val_unseen" : "train+val_seen"},
+                  {"buildings", w.world.buildings.size()},
+                  {"episodes", w.episodes}});
+  }
+  manifest["worlds"] = wl;
+  manifest["simulator"] = sim::toJson(config.simulator);
+  manifest["planner"] = plannerJson(config.episode);
+  manifest["episode"] = episodeJson(config.episode);
+  manifest["vocab"] = {{"file", "vocab.json"}, {"size", vocab.size()}, {"built_from", "train"}};
+  const BuildCounters& c = summary.counters;
+  manifest["attempts"] = {{"total", c.attempts},        {"no_goal", c.no_goal},
+                          {"no_start", c.no_start},     {"no_path", c.no_path},
+                          {"bad_length", c.bad_length}, {"straight_redrawn", c.straight},
+                          {"replay_failed", c.replay},  {"expanded_nodes", c.expanded}};
+  writeFileAtomic((staging / "manifest.json").string(), json::dumpReadable(manifest));
+  out.commit();
   return summary;
 }
 

@@ -7,11 +7,11 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "core/parallel.h"
 #include "instructions/episode_builder.h"
 #include "sim/simulator.h"
 #include "worlds/words.h"
@@ -36,8 +36,9 @@ struct DatasetConfig {
   sim::Simulator::Config simulator;
 };
 
-// Called now and then from the building threads' coordinator (never concurrently).
-using ProgressFn = std::function<void(long long done, long long total)>;
+// Called now and then from the calling thread while the episodes are built or replayed (never
+// concurrently), as fsd::parallelEpisodes calls it, and once more at the end with done == total.
+using ProgressFn = fsd::ProgressFn;
 
 struct DatasetSummary {
   long long counts[3] = {0, 0, 0};  // per split, in kSplitNames order

@@ -2,19 +2,19 @@
 // simulator configuration; a pose more than 1e-3 m or 1e-3 deg off its reference_path entry is
 // a mismatch, a collision or an end outside the goal radius a failure.
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <mutex>
-#include <thread>
 
-#include "instructions/dataset.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "core/parallel.h"
+#include "core/table.h"
+#include "core/text.h"
+#include "instructions/dataset.h"
+#include "sim/simulator_json.h"
 #include "worlds/world_json.h"
 
 namespace fsd::instructions {
@@ -34,16 +34,8 @@ sim::Simulator::Config readSimulatorConfig(const std::string& manifest_path) {
   if (schema != kManifestSchema) {
     json::failValue(manifest_path, "/schema", std::string("\"") + kManifestSchema + "\"", schema);
   }
-  sim::Simulator::Config c;
-  const json::Json& s = r.require("simulator", "an object");
-  json::ObjectReader sr(manifest_path, s, "/simulator");
-  c.uav_radius = sr.positive("uav_radius");
-  c.horizontal_speed = sr.positive("horizontal_speed");
-  c.vertical_speed = sr.positive("vertical_speed");
-  c.yaw_rate_deg = sr.positive("yaw_rate_deg");
-  c.contact_margin = sr.optionalNumber("contact_margin").value_or(c.contact_margin);
-  c.octree_resolution = sr.optionalNumber("octree_resolution").value_or(c.octree_resolution);
-  return c;  // the other fields are the build's record, not needed to replay
+  return sim::simulatorConfigFromJson(manifest_path, r.require("simulator", "an object"),
+                                      "/simulator");
 }
 
 struct Outcome {
@@ -77,7 +69,8 @@ Outcome replay(sim::Simulator& simulator, const sim::Episode& e) {
     if (dp > kPositionTolerance || dy > kYawTolerance) {
       o.mismatch = true;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "pose %zu is %.6f m / %.6f deg off its reference", k - 1, dp, dy);
+      std::snprintf(buf, sizeof buf, "pose %zu is %.6f m / %.6f deg off its reference", k - 1, dp,
+                    dy);
       fail(buf);
     }
   };
@@ -98,8 +91,8 @@ Outcome replay(sim::Simulator& simulator, const sim::Episode& e) {
   if (!o.success && o.failure.empty()) {
     const char* why = sim::endReasonName(last.reason);
     char buf[160];
-    std::snprintf(buf, sizeof buf, "ended by %s %.2f m from the goal (radius %.1f m)", why ? why : "nothing",
-                  ne, e.goal.radius_m);
+    std::snprintf(buf, sizeof buf, "ended by %s %.2f m from the goal (radius %.1f m)",
+                  why ? why : "nothing", ne, e.goal.radius_m);
     fail(buf);
   }
   if (!e.reference_path.empty() && k != e.reference_path.size() && !o.mismatch) {
@@ -111,18 +104,24 @@ Outcome replay(sim::Simulator& simulator, const sim::Episode& e) {
 
 }  // namespace
 
-std::vector<SplitVerification> verifyDataset(const std::string& dir, const std::optional<std::string>& split,
-                                             int threads, const ProgressFn& progress) {
+std::vector<SplitVerification> verifyDataset(const std::string& dir,
+                                             const std::optional<std::string>& split, int threads,
+                                             const ProgressFn& progress) {
   const fs::path root(dir);
   std::error_code ec;
-  if (!fs::is_directory(root, ec)) throw Error(dir + ": expected a data set folder, got no such folder");
+  if (!fs::is_directory(root, ec)) {
+    throw Error(dir + ": expected a data set folder, got no such folder");
+  }
   const std::string manifest = (root / "manifest.json").string();
-  if (!fs::exists(manifest, ec)) throw Error(manifest + ": cannot open: no such file (not a data set folder?)");
+  if (!fs::exists(manifest, ec)) {
+    throw Error(manifest + ": cannot open: no such file (not a data set folder?)");
+  }
   const sim::Simulator::Config sim_config = readSimulatorConfig(manifest);
 
   std::vector<std::string> names;
   if (split) {
-    if (std::find(std::begin(kSplitNames), std::end(kSplitNames), *split) == std::end(kSplitNames)) {
+    if (std::find(std::begin(kSplitNames), std::end(kSplitNames), *split) ==
+        std::end(kSplitNames)) {
       throw Error("--split: expected one of train, val_seen, val_unseen, got \"" + *split + "\"");
     }
     names.push_back(*split);
@@ -132,53 +131,47 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir, const std::
     }
   }
 
-  std::vector<SplitVerification> out;
+  // One pool over every split's episodes, in split order, so that an error names the first
+  // failing episode of the first split that has one.
   std::vector<std::vector<sim::Episode>> episodes;
-  long long total = 0;
+  std::vector<std::vector<Outcome>> outcomes;
+  std::vector<std::pair<std::size_t, std::size_t>> jobs;  // split, episode
   for (const std::string& name : names) {
     episodes.push_back(sim::loadEpisodes((root / (name + ".jsonl")).string()));
-    total += static_cast<long long>(episodes.back().size());
-  }
-  std::atomic<long long> done{0};
-  for (std::size_t si = 0; si < names.size(); ++si) {
-    const auto& eps = episodes[si];
-    std::vector<Outcome> outcomes(eps.size());
-    std::atomic<std::size_t> next{0};
-    std::mutex mutex;
-    std::string error;
-    auto worker = [&] {
-      std::string current;
-      std::unique_ptr<sim::Simulator> simulator;
-      while (true) {
-        const std::size_t i = next++;
-        if (i >= eps.size()) break;
-        try {
-          if (eps[i].world_path != current) {
-            simulator.reset();
-            simulator = std::make_unique<sim::Simulator>(worlds::loadWorld(eps[i].world_path), sim_config);
-            current = eps[i].world_path;
-          }
-          outcomes[i] = replay(*simulator, eps[i]);
-        } catch (const std::exception& ex) {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (error.empty()) error = ex.what();
-          next = eps.size();
-        }
-        ++done;
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 0; t < std::max(1, threads); ++t) pool.emplace_back(worker);
-    for (int tick = 0; progress && done < total && next < eps.size(); ++tick) {
-      if (tick % 5 == 0) progress(done, total);
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    outcomes.emplace_back(episodes.back().size());
+    for (std::size_t i = 0; i < episodes.back().size(); ++i) {
+      jobs.push_back({episodes.size() - 1, i});
     }
-    for (auto& th : pool) th.join();
-    if (!error.empty()) throw Error(error);
+  }
+  const long long total = static_cast<long long>(jobs.size());
+  // Per thread, the simulator of the world it last replayed in.
+  struct Worker {
+    std::string world;
+    std::unique_ptr<sim::Simulator> simulator;
+  };
+  ParallelOptions options;
+  options.threads = std::max(1, threads);
+  options.progress = progress;
+  std::vector<Worker> workers(static_cast<std::size_t>(options.threads));
+  parallelEpisodes(total, options, [&](int t, long long j) {
+    Worker& w = workers[static_cast<std::size_t>(t)];
+    const auto [si, i] = jobs[static_cast<std::size_t>(j)];
+    const sim::Episode& e = episodes[si][i];
+    if (e.world_path != w.world) {
+      w.simulator.reset();
+      w.simulator = std::make_unique<sim::Simulator>(worlds::loadWorld(e.world_path), sim_config);
+      w.world = e.world_path;
+    }
+    outcomes[si][i] = replay(*w.simulator, e);
+  });
+  if (progress) progress(total, total);
+
+  std::vector<SplitVerification> out;
+  for (std::size_t si = 0; si < names.size(); ++si) {
     SplitVerification v;
     v.split = names[si];
-    v.episodes = static_cast<long long>(eps.size());
-    for (const Outcome& o : outcomes) {
+    v.episodes = static_cast<long long>(episodes[si].size());
+    for (const Outcome& o : outcomes[si]) {
       v.successes += o.success;
       v.collisions += o.collided;
       v.mismatches += o.mismatch;
@@ -189,22 +182,26 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir, const std::
     }
     out.push_back(v);
   }
-  if (progress) progress(total, total);
   return out;
 }
 
 std::string verificationText(const std::vector<SplitVerification>& splits) {
-  std::string s;
-  char line[256];
-  std::snprintf(line, sizeof line, "%-11s %9s %8s %10s %10s %14s %12s\n", "split", "episodes", "SR %",
-                "collisions", "mismatches", "max pos err m", "max yaw err");
-  s += line;
+  using Align = Table::Align;
+  Table table({{"split", Align::Left, 11},
+               {"episodes", Align::Right, 9},
+               {"SR %", Align::Right, 8},
+               {"collisions", Align::Right, 10},
+               {"mismatches", Align::Right, 10},
+               {"max pos err m", Align::Right, 14},
+               {"max yaw err", Align::Right, 12}});
   for (const SplitVerification& v : splits) {
-    const double sr = v.episodes ? 100.0 * static_cast<double>(v.successes) / static_cast<double>(v.episodes) : 0;
-    std::snprintf(line, sizeof line, "%-11s %9lld %8.2f %10lld %10lld %14.2e %12.2e\n", v.split.c_str(), v.episodes,
-                  sr, v.collisions, v.mismatches, v.max_position_error_m, v.max_yaw_error_deg);
-    s += line;
+    const double sr =
+        v.episodes ? 100.0 * static_cast<double>(v.successes) / static_cast<double>(v.episodes) : 0;
+    table.addRow({v.split, std::to_string(v.episodes), fixed(sr, 2), std::to_string(v.collisions),
+                  std::to_string(v.mismatches), format("%.2e", v.max_position_error_m),
+                  format("%.2e", v.max_yaw_error_deg)});
   }
+  std::string s = table.text();
   for (const SplitVerification& v : splits) {
     for (const std::string& f : v.failures) s += "  " + v.split + ": " + f + "\n";
   }

@@ -12,7 +12,7 @@
 #include <limits>
 #include <string>
 
-#include "render/scene_shaders.h"
+#include "render/detail/scene_shaders.h"
 #include "core/error.h"
 
 namespace fsd::render {

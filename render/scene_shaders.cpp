@@ -1,4 +1,4 @@
-#include "render/scene_shaders.h"
+#include "render/detail/scene_shaders.h"
 
 namespace fsd::render::shaders {
 

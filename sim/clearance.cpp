@@ -8,6 +8,8 @@ namespace fsd::sim {
 
 using worlds::Vec3;
 
+namespace detail {
+
 PrimitiveGrid::PrimitiveGrid(const std::vector<worlds::Primitive>& primitives, double cell_m,
                              double pad_m)
     : cell_(cell_m) {
@@ -50,6 +52,8 @@ double PrimitiveGrid::distanceToCell(double x, double y, int ix, int iy) const {
   const double dy = std::max({cy0 - y, 0.0, y - (cy0 + cell_)});
   return std::hypot(dx, dy);
 }
+
+}  // namespace detail
 
 ClearanceIndex::ClearanceIndex(std::vector<worlds::Primitive> primitives, Config config)
     : primitives_(std::move(primitives)), grid_(primitives_, config.cell_m) {}

@@ -20,28 +20,15 @@ void cosSinDeg(double deg, double& c, double& s) {
   else if (d == 270) c = 0, s = -1;
   else c = std::cos(worlds::degToRad(d)), s = std::sin(worlds::degToRad(d));
 }
-
-CollisionConfig collisionConfig(const SimulatorConfig& c) {
-  CollisionConfig cc;
-  cc.uav_radius = c.uav_radius;
-  cc.contact_margin = c.contact_margin;
-  return cc;
-}
-
-OccupancyConfig occupancyConfig(const SimulatorConfig& c) {
-  OccupancyConfig oc;
-  oc.resolution_m = c.octree_resolution;
-  return oc;
-}
 }  // namespace
 
 Simulator::Simulator(worlds::World world, Config config)
     : config_(config),
       world_(std::move(world)),
       clearance_(worlds::decompose(world_)),
-      collision_(world_, clearance_.primitives(), collisionConfig(config_)),
-      occupancy_(clearance_.primitives(), occupancyConfig(config_)) {
-  if (!(config_.uav_radius > 0) || !(config_.horizontal_speed > 0) ||
+      collision_(world_, clearance_.primitives(), config_.collision),
+      occupancy_(clearance_.primitives(), config_.occupancy) {
+  if (!(config_.collision.uav_radius > 0) || !(config_.horizontal_speed > 0) ||
       !(config_.vertical_speed > 0) || !(config_.yaw_rate_deg > 0)) {
     throw Error("simulator: expected a positive UAV radius, speeds and yaw rate");
   }

@@ -20,12 +20,13 @@
 namespace fsd::sim {
 
 struct SimulatorConfig {
-  double uav_radius = 0.5;
+  // The UAV's radius and the contact margin live in the collision world's configuration, the
+  // voxel size in the occupancy map's: one place each, handed on as they are.
+  CollisionConfig collision;
+  OccupancyConfig occupancy;
   double horizontal_speed = 3;  // m/s
   double vertical_speed = 2;    // m/s
   double yaw_rate_deg = 45;     // deg/s
-  double contact_margin = 0.05;  // a blocked move stops this far before the contact
-  double octree_resolution = 1;  // m
   // depth() at the current pose: 64 x 64, the camera's other defaults.
   worlds::CameraConfig camera{64, 64};
 };

@@ -8,7 +8,7 @@ fsd_add_module_tests(NAME core DIR ${CMAKE_CURRENT_SOURCE_DIR}/core
   LIBS core nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}/worlds
   LIBS worlds nlohmann_json::nlohmann_json)
-fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim NEEDS_BINARY
+fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim
   LIBS sim nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
   LIBS render nlohmann_json::nlohmann_json opencv_imgcodecs)
@@ -17,6 +17,7 @@ fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructi
 fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
 fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent EXCLUDE "/agent/nn/"
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
-# End-to-end tests of the command: they run the built `fsdvln` on the shipped data.
+# End-to-end tests of the command: they run the built `fsdvln` on the shipped data (and read
+# the images it writes).
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY
-  LIBS worlds nlohmann_json::nlohmann_json)
+  LIBS worlds nlohmann_json::nlohmann_json opencv_imgcodecs)

@@ -3,9 +3,9 @@
 #include <cstdio>
 #include <iostream>
 
+#include "core/error.h"
 #include "instructions/dataset.h"
 #include "tools/command.h"
-#include "core/error.h"
 
 namespace {
 
@@ -14,15 +14,17 @@ class ProgressBar {
  public:
   explicit ProgressBar(const char* what) : what_(what), start_(std::chrono::steady_clock::now()) {}
   void operator()(long long done, long long total) {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     const double rate = s > 0 ? static_cast<double>(done) / s : 0;
     const double frac = total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1;
     const int filled = static_cast<int>(frac * 30);
-    const long long eta = rate > 0 ? static_cast<long long>(static_cast<double>(total - done) / rate) : 0;
+    const long long eta =
+        rate > 0 ? static_cast<long long>(static_cast<double>(total - done) / rate) : 0;
     std::fprintf(stderr, "\r%s [%s%s] %lld/%lld %5.1f %% %6.0f ep/s  ETA %lldm%02llds ", what_,
                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(30 - filled), '.').c_str(), done, total, 100 * frac, rate,
-                 eta / 60, eta % 60);
+                 std::string(static_cast<std::size_t>(30 - filled), '.').c_str(), done, total,
+                 100 * frac, rate, eta / 60, eta % 60);
     if (done >= total) std::fprintf(stderr, "\n");
     std::fflush(stderr);
   }
@@ -34,62 +36,61 @@ class ProgressBar {
 
 void setupDatasetBuild(CLI::App& parent) {
   struct Args {
-    std::vector<std::string> worlds;
-    long long episodes = 1000;
-    std::uint64_t seed = 0;
-    std::string unseen = "harbor", out;
-    bool force = false, quiet = false;
-    int threads = 2;
-    double val_seen = 0.1, val_unseen = 0.1;
+    fsd::instructions::DatasetConfig config;  // --unseen-style is parsed into it
+    std::string unseen{fsd::worlds::toString(config.unseen_style)};
+    bool quiet = false;
   };
   auto args = std::make_shared<Args>();
+  fsd::instructions::DatasetConfig& config = args->config;
   CLI::App* cmd = parent.add_subcommand(
-      "build", "Plan expert paths, write instructions and split them into train/val_seen/val_unseen");
-  cmd->add_option("--worlds", args->worlds, "world files (fsdvln.world/1)")->required()->expected(1, -1);
-  cmd->add_option("--episodes", args->episodes, "episodes in all splits together")->default_val(1000);
-  cmd->add_option("--seed", args->seed, "random seed: the same command gives the same bytes")->default_val(0);
-  cmd->add_option("--unseen-style", args->unseen, "style whose worlds make val_unseen, never training")
-      ->default_val("harbor");
-  cmd->add_option("--val-seen-fraction", args->val_seen, "share of episodes held out in training worlds")
-      ->default_val(0.1);
-  cmd->add_option("--val-unseen-fraction", args->val_unseen, "share of episodes in unseen-style worlds")
-      ->default_val(0.1);
-  cmd->add_option("--threads", args->threads, "worker threads (the result does not depend on it)")
-      ->default_val(2);
-  cmd->add_flag("--force", args->force, "replace an existing output folder");
+      "build",
+      "Plan expert paths, write instructions and split them into train/val_seen/val_unseen");
+  cmd->add_option("--worlds", config.worlds, "world files (fsdvln.world/1)")
+      ->required()
+      ->expected(1, -1);
+  cmd->add_option("--episodes", config.episodes, "episodes in all splits together")
+      ->capture_default_str();
+  cmd->add_option("--seed", config.seed, "random seed: the same command gives the same bytes")
+      ->capture_default_str();
+  cmd->add_option("--unseen-style", args->unseen,
+                  "style whose worlds make val_unseen, never training")
+      ->capture_default_str();
+  cmd->add_option("--val-seen-fraction", config.val_seen_fraction,
+                  "share of episodes held out in training worlds")
+      ->capture_default_str();
+  cmd->add_option("--val-unseen-fraction", config.val_unseen_fraction,
+                  "share of episodes in unseen-style worlds")
+      ->capture_default_str();
+  cmd->add_option("--threads", config.threads, "worker threads (the result does not depend on it)")
+      ->capture_default_str();
+  cmd->add_flag("--force", config.force, "replace an existing output folder");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
-  cmd->add_option("--out", args->out, "output folder (must not exist unless --force)")->required();
+  cmd->add_option("--out", config.out, "output folder (must not exist unless --force)")->required();
   cmd->callback([args] {
-    fsd::instructions::DatasetConfig c;
-    c.worlds = args->worlds;
-    c.episodes = args->episodes;
-    c.seed = args->seed;
+    fsd::instructions::DatasetConfig c = args->config;
     const auto style = fsd::worlds::parseStyle(args->unseen);
     if (!style) {
       throw fsd::Error("--unseen-style: expected one of " + fsd::worlds::styleWords() + ", got \"" +
                        args->unseen + "\"");
     }
-    if (args->threads < 1 || args->threads > 64) {
-      throw fsd::Error("--threads: expected 1 to 64, got " + std::to_string(args->threads));
+    if (c.threads < 1 || c.threads > 64) {
+      throw fsd::Error("--threads: expected 1 to 64, got " + std::to_string(c.threads));
     }
     c.unseen_style = *style;
-    c.val_seen_fraction = args->val_seen;
-    c.val_unseen_fraction = args->val_unseen;
-    c.threads = args->threads;
-    c.force = args->force;
-    c.out = args->out;
     ProgressBar bar("building");
     fsd::instructions::ProgressFn progress;
     if (!args->quiet) progress = [&bar](long long d, long long t) { bar(d, t); };
     const auto t0 = std::chrono::steady_clock::now();
     const auto s = fsd::instructions::buildDataset(c, progress);
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const auto& w : s.warnings) fsd::warn(w);
     char line[512];
     std::snprintf(line, sizeof line,
                   "%s: %lld train, %lld val_seen, %lld val_unseen episodes; vocabulary %zu tokens; "
                   "%lld attempts; %.1f s",
-                  args->out.c_str(), s.counts[0], s.counts[1], s.counts[2], s.vocab_size, s.counters.attempts, secs);
+                  c.out.c_str(), s.counts[0], s.counts[1], s.counts[2], s.vocab_size,
+                  s.counters.attempts, secs);
     fsd::tools::printLine(line);
   });
 }

@@ -1,8 +1,8 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
-#include "tools/command.h"
 #include "core/error.h"
+#include "tools/command.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 
@@ -11,17 +11,16 @@ namespace {
 void setupWorldGenerate(CLI::App& parent) {
   struct Args {
     std::string style, out;
-    std::uint64_t seed = 0;
-    double size = 600;
+    fsd::worlds::GeneratorConfig config;  // --style is parsed into it
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
       "generate", "Generate a city of one style from a seed (the same seed gives the same file)");
   cmd->add_option("--style", args->style, "downtown, industrial, park, village or harbor")
       ->required();
-  cmd->add_option("--seed", args->seed, "random seed (a non-negative integer)")->required();
-  cmd->add_option("--size", args->size, "side of the square city in metres, 100 to 3000")
-      ->default_val(600);
+  cmd->add_option("--seed", args->config.seed, "random seed (a non-negative integer)")->required();
+  cmd->add_option("--size", args->config.size_m, "side of the square city in metres, 100 to 3000")
+      ->capture_default_str();
   cmd->add_option("--out", args->out, "world file to write (fsdvln.world/1)")->required();
   cmd->callback([args] {
     const auto style = fsd::worlds::parseStyle(args->style);
@@ -29,16 +28,14 @@ void setupWorldGenerate(CLI::App& parent) {
       throw fsd::Error("--style: expected one of " + fsd::worlds::styleWords() + ", got \"" +
                        args->style + "\"");
     }
-    if (!(args->size >= 100 && args->size <= 3000)) {
+    fsd::worlds::GeneratorConfig config = args->config;
+    if (!(config.size_m >= 100 && config.size_m <= 3000)) {
       char got[64];
-      std::snprintf(got, sizeof got, "%g", args->size);
+      std::snprintf(got, sizeof got, "%g", config.size_m);
       throw fsd::Error(std::string("--size: expected a number from 100 to 3000 metres, got ") +
                        got);
     }
-    fsd::worlds::GeneratorConfig config;
     config.style = *style;
-    config.seed = args->seed;
-    config.size_m = args->size;
     const fsd::worlds::World world = fsd::worlds::generateWorld(config);
     fsd::worlds::saveWorld(world, args->out);
     std::size_t landmarks = 0;
@@ -47,7 +44,7 @@ void setupWorldGenerate(CLI::App& parent) {
     std::snprintf(line, sizeof line,
                   "%s: %s, seed %llu, %g x %g m: %zu buildings (%zu landmarks), %zu streets",
                   args->out.c_str(), args->style.c_str(),
-                  static_cast<unsigned long long>(args->seed), args->size, args->size,
+                  static_cast<unsigned long long>(config.seed), config.size_m, config.size_m,
                   world.buildings.size(), landmarks, world.streets.size());
     fsd::tools::printLine(line);
   });

@@ -4,8 +4,8 @@
 
 #include "agent/runtime/run_pictures.h"
 #include "render/image_io.h"
-#include "sim/episode.h"
 #include "render/top_down_map.h"
+#include "sim/episode.h"
 #include "tools/command.h"
 #include "worlds/world_json.h"
 
@@ -14,7 +14,8 @@ namespace {
 void setupWorldMap(CLI::App& parent) {
   struct Args {
     std::string world, out, episode;
-    int size = 1024, index = 0;
+    fsd::render::MapConfig map;
+    int index = 0;
     bool no_labels = false;
   };
   auto args = std::make_shared<Args>();
@@ -22,7 +23,8 @@ void setupWorldMap(CLI::App& parent) {
       "map", "Draw a world from above: footprints in colour, streets, landmarks, scale, north");
   cmd->add_option("--world", args->world, "world file (fsdvln.world/1)")->required();
   cmd->add_option("--out", args->out, "map image, PNG")->required();
-  cmd->add_option("--size", args->size, "the longer side in pixels (default 1024)")
+  cmd->add_option("--size", args->map.size_px,
+                  "the longer side in pixels (default " + std::to_string(args->map.size_px) + ")")
       ->check(CLI::Range(64, 16384));
   cmd->add_flag("--no-labels", args->no_labels, "leave out the landmark labels");
   cmd->add_option("--episode", args->episode,
@@ -33,11 +35,11 @@ void setupWorldMap(CLI::App& parent) {
     const auto world = fsd::worlds::loadWorld(args->world);
     if (!args->episode.empty()) {
       const auto episode = fsd::sim::loadEpisode(args->episode, args->index);
-      fsd::render::writePng(args->out, fsd::agent::drawEpisodeMap(world, episode, args->size));
+      fsd::render::writePng(args->out,
+                            fsd::agent::drawEpisodeMap(world, episode, args->map.size_px));
       return;
     }
-    fsd::render::MapConfig config;
-    config.size_px = args->size;
+    fsd::render::MapConfig config = args->map;
     config.labels = !args->no_labels;
     const fsd::render::TopDownMap map(world, config);
     fsd::render::writePng(args->out, map.draw());

@@ -1,9 +1,9 @@
 // `fsdvln world octomap`: the occupancy tree of a world, written for octovis.
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <memory>
 
+#include "core/text.h"
 #include "sim/occupancy.h"
 #include "tools/command.h"
 #include "worlds/geometry.h"
@@ -14,24 +14,23 @@ namespace {
 void setupWorldOctomap(CLI::App& parent) {
   struct Args {
     std::string world, out;
-    double resolution = 1;
+    fsd::sim::OccupancyMap::Config occupancy;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
       "octomap", "Build the OctoMap occupancy tree of a world and write it (.bt, for octovis)");
   cmd->add_option("--world", a->world, "world file (fsdvln.world/1)")->required();
   cmd->add_option("--out", a->out, "output file, OctoMap binary (.bt)")->required();
-  cmd->add_option("--resolution", a->resolution, "voxel size in metres (default 1)")
+  cmd->add_option("--resolution", a->occupancy.resolution_m,
+                  fsd::format("voxel size in metres (default %g)", a->occupancy.resolution_m))
       ->check(CLI::PositiveNumber);
   cmd->callback([a] {
     const auto world = fsd::worlds::loadWorld(a->world);
-    fsd::sim::OccupancyMap::Config config;
-    config.resolution_m = a->resolution;
-    const fsd::sim::OccupancyMap map(fsd::worlds::decompose(world), config);
+    const fsd::sim::OccupancyMap map(fsd::worlds::decompose(world), a->occupancy);
     map.writeBinary(a->out);
     char line[256];
     std::snprintf(line, sizeof line, "%s: %zu occupied voxels at %g m, %.1f MB in memory",
-                  a->out.c_str(), map.occupiedLeaves(), a->resolution,
+                  a->out.c_str(), map.occupiedLeaves(), a->occupancy.resolution_m,
                   static_cast<double>(map.memoryBytes()) / 1e6);
     fsd::tools::printLine(line);
   });

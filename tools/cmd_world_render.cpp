@@ -2,31 +2,38 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 
+#include "core/error.h"
+#include "core/text.h"
 #include "render/gl_context.h"
 #include "render/image_io.h"
 #include "render/scene_renderer.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
-#include "core/error.h"
 #include "worlds/world_json.h"
 
 namespace {
 
 void setupWorldRender(CLI::App& parent) {
   struct Args {
-    std::string world, pose, size = "224x224", out, depth, depth_mm;
-    double pitch = -10, fov = 90, max_range = 100;
+    std::string world, pose, size, out, depth, depth_mm;
+    fsd::worlds::CameraConfig camera;  // the defaults; --size is parsed into it
     bool no_fog = false;
   };
   auto args = std::make_shared<Args>();
+  const fsd::worlds::CameraConfig& camera = args->camera;
+  args->size = fsd::format("%dx%d", camera.width, camera.height);
+  auto byDefault = [](double v) { return fsd::format(" (default %g)", v); };
   CLI::App* cmd = parent.add_subcommand(
       "render", "Render one first-person RGB frame of a world (OSMesa, no display needed)");
   cmd->add_option("--world", args->world, "world file (fsdvln.world/1)")->required();
   cmd->add_option("--pose", args->pose, "camera position and heading: x,y,z,yaw_deg")->required();
-  cmd->add_option("--pitch", args->pitch, "pitch in degrees, negative looks down (default -10)");
-  cmd->add_option("--fov", args->fov, "horizontal field of view in degrees (default 90)");
-  cmd->add_option("--size", args->size, "image size WxH (default 224x224)");
-  cmd->add_option("--max-range", args->max_range, "depth: farthest range in metres (default 100)");
+  cmd->add_option("--pitch", args->camera.pitch_deg,
+                  "pitch in degrees, negative looks down" + byDefault(camera.pitch_deg));
+  cmd->add_option("--fov", args->camera.fov_deg,
+                  "horizontal field of view in degrees" + byDefault(camera.fov_deg));
+  cmd->add_option("--size", args->size, "image size WxH (default " + args->size + ")");
+  cmd->add_option("--max-range", args->camera.max_range,
+                  "depth: farthest range in metres" + byDefault(camera.max_range));
   cmd->add_flag("--no-fog", args->no_fog, "draw without distance fog");
   cmd->add_option("--out", args->out, "RGB frame, PNG")->required();
   cmd->add_option("--depth", args->depth, "also write GL depth, colour-mapped for people, PNG");
@@ -38,12 +45,9 @@ void setupWorldRender(CLI::App& parent) {
         size[0] != std::floor(size[0]) || size[1] != std::floor(size[1])) {
       throw fsd::Error("--size: expected whole numbers from 1 to 8192, got '" + args->size + "'");
     }
-    fsd::worlds::CameraConfig cc;
+    fsd::worlds::CameraConfig cc = args->camera;
     cc.width = static_cast<int>(size[0]);
     cc.height = static_cast<int>(size[1]);
-    cc.fov_deg = args->fov;
-    cc.pitch_deg = args->pitch;
-    cc.max_range = args->max_range;
     const fsd::worlds::Camera camera(cc);
     const auto world = fsd::worlds::loadWorld(args->world);
 

@@ -4,7 +4,8 @@
 #include <cstdio>
 
 #include "core/error.h"
-#include "worlds/generator_common.h"
+#include "worlds/detail/generator_city.h"
+#include "worlds/detail/generator_styles.h"
 
 namespace fsd::worlds {
 namespace {

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
-#include "worlds/generator_common.h"
+#include "worlds/detail/generator_buildings.h"
+#include "worlds/detail/generator_landmarks.h"
+#include "worlds/detail/generator_streets.h"
+#include "worlds/detail/generator_styles.h"
 
 namespace fsd::worlds::gen {
 namespace {

@@ -37,12 +37,22 @@ std::string buildError(const instructions::DatasetConfig& c) {
 
 // Built once: the tests below read it.
 const std::string& builtDataset() {
+  static const test::TempDir folder("dataset", false);
   static const std::string dir = [] {
-    const std::string d = test::tempDir("dataset");
-    instructions::buildDataset(smallConfig(d));
-    return d;
+    instructions::buildDataset(smallConfig(folder.str()));
+    return folder.str();
   }();
   return dir;
+}
+
+std::string verifyError(const std::string& dir, const std::optional<std::string>& split,
+                        int threads) {
+  try {
+    instructions::verifyDataset(dir, split, threads);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "accepted";
 }
 
 }  // namespace
@@ -80,7 +90,8 @@ TEST_CASE("the unseen split shares no world with training, and training none wit
 }
 
 TEST_CASE("the same command gives the same bytes, whatever the number of threads", "[dataset]") {
-  const std::string other = test::tempDir("dataset-1thread");
+  const test::TempDir folder("dataset-1thread", false);
+  const std::string other = folder.str();
   auto c = smallConfig(other);
   c.threads = 1;
   instructions::buildDataset(c);
@@ -88,7 +99,6 @@ TEST_CASE("the same command gives the same bytes, whatever the number of threads
     INFO(f);
     CHECK(readTextFile((fs::path(other) / f).string()) == readTextFile((fs::path(builtDataset()) / f).string()));
   }
-  fs::remove_all(other);
 }
 
 TEST_CASE("verify replays every reference: SR 100 %, no collision, no mismatch", "[dataset]") {
@@ -105,7 +115,8 @@ TEST_CASE("verify replays every reference: SR 100 %, no collision, no mismatch",
 }
 
 TEST_CASE("verify catches a reference pose that the replay does not reach", "[dataset]") {
-  const std::string copy = test::tempDir("dataset-tampered");
+  const test::TempDir folder("dataset-tampered", false);
+  const std::string copy = folder.str();
   fs::copy(builtDataset(), copy, fs::copy_options::recursive);
   auto eps = sim::loadEpisodes(copy + "/val_seen.jsonl");
   eps[1].reference_path[3].position.x += 0.01;
@@ -116,7 +127,34 @@ TEST_CASE("verify catches a reference pose that the replay does not reach", "[da
   CHECK(report[0].failed == 1);
   REQUIRE(report[0].failures.size() == 1);
   CHECK(report[0].failures[0].find(eps[1].episode_id + ": pose 3 is 0.01") == 0);
-  fs::remove_all(copy);
+}
+
+TEST_CASE("verify names the first episode that cannot be replayed, whatever the threads",
+          "[dataset]") {
+  const test::TempDir folder("dataset-unreplayable", false);
+  const std::string copy = folder.str();
+  fs::copy(builtDataset(), copy, fs::copy_options::recursive);
+  // Episode 0's world fails late (a long file with its error at the end), episode 1's at once
+  // (no such file): a pool that reports whichever failure comes first names episode 1.
+  std::ostringstream slow;
+  slow << R"({"schema": "fsdvln.world/1", "buildings": [)";
+  for (int i = 0; i < 20000; ++i) {
+    slow << R"({"id": "b)" << i << R"(", "shape": "box", "center": [)" << i % 200 * 3 << ", "
+         << i / 200 * 3 << R"(], "size": [1, 1], "height": 5},)";
+  }
+  slow << R"({"id": "bad", "shape": "box", "center": [0, 0], "size": [1, -1], "height": 5}]})";
+  std::ofstream(copy + "/worlds/slow-bad.json") << slow.str();
+  auto eps = sim::loadEpisodes(copy + "/val_seen.jsonl");
+  eps[0].world = "worlds/slow-bad.json";
+  eps[1].world = "worlds/missing.json";
+  sim::saveEpisodes(eps, copy + "/val_seen.jsonl");
+  for (int threads : {4, 2, 4}) {
+    INFO(threads << " threads");
+    const std::string message = verifyError(copy, std::string("val_seen"), threads);
+    CHECK(message.find("slow-bad.json: /buildings/20000/size/1: expected") != std::string::npos);
+  }
+  // Over all splits, the first failing split is the one named.
+  CHECK(verifyError(copy, std::nullopt, 3).find("slow-bad.json") != std::string::npos);
 }
 
 TEST_CASE("statistics summarise the trajectories like the paper's Figure 3", "[dataset]") {
@@ -128,15 +166,16 @@ TEST_CASE("statistics summarise the trajectories like the paper's Figure 3", "[d
   long long total = 0;
   for (long long c : s.path_length_m.counts) total += c;
   CHECK(total == 40);
-  const std::string png = test::tempDir("stats") + ".png";
+  const test::TempDir folder("stats");
+  const std::string png = folder / "stats.png";
   instructions::writeStatisticsPng(s, png);
   const std::string bytes = readTextFile(png);
   CHECK(bytes.substr(1, 3) == "PNG");
-  fs::remove(png);
 }
 
 TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]") {
-  const std::string out = test::tempDir("dataset-bad");
+  const test::TempDir folder("dataset-bad", false);
+  const std::string out = folder.str();
   auto c = smallConfig(out);
   c.worlds = {"/nonexistent/city.json"};
   CHECK(buildError(c).find("/nonexistent/city.json: cannot open") == 0);
@@ -150,23 +189,14 @@ TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]"
   CHECK(buildError(c) == builtDataset() + ": already exists (use --force to replace it)");
   CHECK_FALSE(fs::exists(out));
   for (const std::string& e : {buildError(c)}) CHECK(e.find('\n') == std::string::npos);
-  try {
-    instructions::verifyDataset(out, std::nullopt, 1);
-    FAIL("accepted a missing folder");
-  } catch (const Error& e) {
-    CHECK(std::string(e.what()) == out + ": expected a data set folder, got no such folder");
-  }
-  try {
-    instructions::verifyDataset(builtDataset(), std::string("test"), 1);
-    FAIL("accepted a bad split");
-  } catch (const Error& e) {
-    CHECK(std::string(e.what()) == "--split: expected one of train, val_seen, val_unseen, got \"test\"");
-  }
+  CHECK(verifyError(out, std::nullopt, 1) == out + ": expected a data set folder, got no such folder");
+  CHECK(verifyError(builtDataset(), std::string("test"), 1) ==
+        "--split: expected one of train, val_seen, val_unseen, got \"test\"");
 }
 
 TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]") {
-  const std::string out = test::tempDir("dataset-force");
-  fs::create_directories(out);
+  const test::TempDir folder("dataset-force");
+  const std::string out = folder.str();
   std::ofstream(out + "/stale.txt") << "old";
   auto c = smallConfig(out);
   c.episodes = 12;
@@ -179,5 +209,4 @@ TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]
   instructions::buildDataset(c);
   CHECK_FALSE(fs::exists(out + "/stale.txt"));
   CHECK(sim::loadEpisodes(out + "/train.jsonl").size() == 10);
-  fs::remove_all(out);
 }

@@ -18,7 +18,7 @@ TEST_CASE("runs of forward_3 merge into forward_9, then forward_6 or forward_3",
 }
 
 TEST_CASE("the planner reaches a goal round a building with every move free and clear", "[planner]") {
-  sim::Simulator sim(worlds::loadWorld(test::sourcePathOf("worlds/examples/demo.json")));
+  sim::Simulator sim(worlds::loadWorld(test::exampleWorld("demo")));
   instructions::Planner planner(sim);
   // Along the east-west street at 16 m, then to the north side of the blocks.
   const instructions::PlanPose start{{-100, 0, 16}, 0};
@@ -42,7 +42,7 @@ TEST_CASE("the planner reaches a goal round a building with every move free and 
 }
 
 TEST_CASE("a hopeless goal costs at most the cap on expanded nodes", "[planner]") {
-  sim::Simulator sim(worlds::loadWorld(test::sourcePathOf("worlds/examples/demo.json")));
+  sim::Simulator sim(worlds::loadWorld(test::exampleWorld("demo")));
   instructions::PlannerConfig c;
   c.max_expanded = 500;
   instructions::Planner planner(sim, c);

@@ -4,8 +4,8 @@
 
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
+#include "support/support.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 
@@ -21,21 +21,10 @@ inline worlds::World smallCity(worlds::Style style, std::uint64_t seed = 11) {
 
 // The path of a world file holding smallCity(style), written on first use.
 inline std::string smallCityFile(worlds::Style style) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("fsdvln-instr-worlds-" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  const fs::path file = dir / (std::string(worlds::toString(style)) + ".json");
-  if (!fs::exists(file)) worlds::saveWorld(smallCity(style), file.string());
-  return file.string();
-}
-
-inline std::string sourcePathOf(const std::string& rel) { return std::string(FSDVLN_SOURCE_DIR) + "/" + rel; }
-
-inline std::string tempDir(const std::string& name) {
-  namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / ("fsdvln-instr-" + std::to_string(getpid()) + "-" + name);
-  fs::remove_all(dir);
-  return dir.string();
+  static const TempDir dir("instr-worlds");
+  const std::string file = dir / (std::string(worlds::toString(style)) + ".json");
+  if (!std::filesystem::exists(file)) worlds::saveWorld(smallCity(style), file);
+  return file;
 }
 
 }  // namespace fsd::test

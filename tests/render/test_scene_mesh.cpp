@@ -1,18 +1,15 @@
 // The renderer's mesh, without GL: triangle budget, culling chunks, windows as attributes.
 #include <catch2/catch.hpp>
-#include <fstream>
 
 #include "render/scene_mesh.h"
+#include "support/support.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;
 
 TEST_CASE("every shipped world fits the renderer's triangle budget", "[render]") {
   for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor"}) {
-    const std::string path = std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/" + name + ".json";
-    std::ifstream probe(path);
-    if (!probe) continue;  // the styled examples arrive with the generator
-    const worlds::World world = worlds::loadWorld(path);
+    const worlds::World world = worlds::loadWorld(test::exampleWorld(name));
     const render::SceneMesh mesh = render::buildSceneMesh(world);
     INFO(name << ": " << world.buildings.size() << " buildings, " << mesh.triangleCount()
               << " triangles");

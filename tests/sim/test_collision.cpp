@@ -1,11 +1,11 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <fstream>
 #include <random>
 
 #include "sim/collision_world.h"
 #include "sim_test_worlds.h"
+#include "support/support.h"
 #include "worlds/geometry.h"
 #include "worlds/world_json.h"
 
@@ -85,10 +85,8 @@ double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) *
 
 TEST_CASE("fuzz: no position a random flight calls free lies within a radius of a primitive",
           "[sim][collision]") {
-  const std::string dir = std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/";
-  for (const char* name : {"demo.json", "downtown.json", "harbor.json"}) {
-    if (!std::ifstream(dir + name)) continue;
-    const auto world = fsd::worlds::loadWorld(dir + name);
+  for (const char* name : {"demo", "downtown", "harbor"}) {
+    const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld(name));
     const auto prims = fsd::worlds::decompose(world);
     const CollisionWorld cw(world, prims);
     std::mt19937_64 rng(42);

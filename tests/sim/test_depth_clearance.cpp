@@ -7,6 +7,7 @@
 #include "sim/clearance.h"
 #include "sim/occupancy.h"
 #include "sim_test_worlds.h"
+#include "support/support.h"
 #include "worlds/camera.h"
 #include "worlds/geometry.h"
 
@@ -79,7 +80,7 @@ TEST_CASE("the ground fills the lower rows at their analytic depth, above the ho
 
 TEST_CASE("depth: at least 95 % of the pixels (99 % here) within a voxel of the exact distance",
           "[sim][depth]") {
-  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("demo"));
   const auto prims = fsd::worlds::decompose(world);
   const ClearanceIndex clear(prims);
   for (bool refine : {true, false}) {
@@ -123,7 +124,7 @@ TEST_CASE("clearance is the exact distance to the nearest primitive, ground excl
   CHECK(std::isinf(ClearanceIndex(std::vector<fsd::worlds::Primitive>{}).clearance({0, 0, 0})));
 
   // Against brute force, in and far outside the city.
-  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("demo"));
   const auto prims = fsd::worlds::decompose(world);
   const ClearanceIndex demo(prims);
   std::mt19937_64 rng(3);
@@ -179,7 +180,7 @@ TEST_CASE("depth: no ray passes through a primitive, however it grazes an edge o
 }
 
 TEST_CASE("depth: the same image whatever the number of threads", "[sim][depth]") {
-  const auto world = fsd::worlds::loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("demo"));
   const auto prims = fsd::worlds::decompose(world);
   OccupancyMap::Config two;
   two.threads = 2;

@@ -8,7 +8,8 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
-#include <unistd.h>
+
+#include "support/support.h"
 
 namespace fsd::test {
 
@@ -26,26 +27,17 @@ inline std::string slurp(const std::filesystem::path& p) {
 
 // `args` is appended to the binary's path as shell words; `input` is fed to stdin.
 inline CommandResult runFsdvln(const std::string& args, const std::string& input = "") {
-  namespace fs = std::filesystem;
-  static int counter = 0;
-  const fs::path dir = fs::temp_directory_path() /
-                       ("fsdvln-e2e-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
-  fs::create_directories(dir);
-  const fs::path in = dir / "in", out = dir / "out", err = dir / "err";
+  const TempDir dir("e2e");
+  const std::string in = dir / "in", out = dir / "out", err = dir / "err";
   std::ofstream(in) << input;
-  const std::string cmd = std::string("'") + FSDVLN_BINARY + "' " + args + " <'" + in.string() +
-                          "' >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string cmd = "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" +
+                          err + "'";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(out);
   r.err = slurp(err);
-  fs::remove_all(dir);
   return r;
-}
-
-inline std::string sourcePath(const std::string& rel) {
-  return std::string(FSDVLN_SOURCE_DIR) + "/" + rel;
 }
 
 inline int countLines(const std::string& s) {

@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include "run_command.h"
 
@@ -15,10 +15,9 @@ namespace {
 
 // Two small generated cities (one of the unseen style) in a fresh folder.
 fs::path scratch() {
+  static const fsd::test::TempDir folder("dataset-cli");
   static const fs::path dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("fsdvln-dataset-cli-" + std::to_string(getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
+    const fs::path d = folder.path();
     for (const char* style : {"village", "harbor"}) {
       const auto r = runFsdvln(std::string("world generate --style ") + style + " --seed 4 --size 300 --out " +
                                (d / (std::string(style) + ".json")).string());
@@ -86,7 +85,9 @@ TEST_CASE("dataset commands refuse bad inputs with one line", "[cli][dataset]") 
           "/nope.json: cannot open");
   oneLine(runFsdvln("dataset build " + worldsArg() + " --unseen-style moon --out " + out.string()),
           "--unseen-style: expected one of");
+  // An empty folder may be written; one with something in it only with --force.
   fs::create_directories(out);
+  std::ofstream(out / "notes.txt") << "mine";
   oneLine(runFsdvln("dataset build " + worldsArg() + " --episodes 5 --out " + out.string()),
           out.string() + ": already exists (use --force to replace it)");
   oneLine(runFsdvln("dataset verify " + (scratch() / "missing").string()), (scratch() / "missing").string());

@@ -1,10 +1,9 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
-#include <unistd.h>
 
-#include "run_command.h"
 #include "core/files.h"
+#include "run_command.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 
@@ -22,9 +21,8 @@ World generate(Style style, std::uint64_t seed, double size) {
 
 TEST_CASE("fsdvln world generate writes the generator's city and refuses bad options",
           "[cli]") {
-  const std::string out = (std::filesystem::temp_directory_path() /
-                           ("fsdvln-gen-" + std::to_string(getpid()) + ".json"))
-                              .string();
+  const fsd::test::TempDir dir("world-generate");
+  const std::string out = dir / "city.json";
   auto ok =
       fsd::test::runFsdvln("world generate --style park --seed 5 --size 200 --out '" + out + "'");
   CHECK(ok.exit_code == 0);

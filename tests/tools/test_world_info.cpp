@@ -7,19 +7,21 @@
 #include "run_command.h"
 
 using fsd::test::countLines;
+using fsd::test::exampleWorld;
 using fsd::test::runFsdvln;
-using fsd::test::sourcePath;
 
 namespace {
+// A file in a folder of this test run's own.
 std::string writeTemp(const std::string& name, const std::string& text) {
-  const auto p = std::filesystem::temp_directory_path() / name;
-  std::ofstream(p) << text;
-  return p.string();
+  static const fsd::test::TempDir dir("world-info");
+  const std::string path = dir / name;
+  std::ofstream(path) << text;
+  return path;
 }
 }  // namespace
 
 TEST_CASE("world info summarises the shipped example", "[cli]") {
-  const auto r = runFsdvln("world info " + sourcePath("worlds/examples/demo.json"));
+  const auto r = runFsdvln("world info " + exampleWorld("demo"));
   REQUIRE(r.exit_code == 0);
   CHECK(r.err.empty());
   CHECK(r.out.find("buildings  21") != std::string::npos);
@@ -28,7 +30,7 @@ TEST_CASE("world info summarises the shipped example", "[cli]") {
 }
 
 TEST_CASE("world info --json gives counts per shape, bounds and landmarks", "[cli]") {
-  const auto r = runFsdvln("world info --json " + sourcePath("worlds/examples/demo.json"));
+  const auto r = runFsdvln("world info --json " + exampleWorld("demo"));
   REQUIRE(r.exit_code == 0);
   const auto j = nlohmann::json::parse(r.out);
   CHECK(j["schema"] == "fsdvln.world_info/1");
@@ -77,7 +79,7 @@ TEST_CASE("wrong flags and missing files are one-line errors", "[cli]") {
   const auto missing = runFsdvln("world info /nonexistent.json");
   CHECK(missing.exit_code != 0);
   CHECK(countLines(missing.err) == 1);
-  const auto flag = runFsdvln("world info --bogus " + sourcePath("worlds/examples/demo.json"));
+  const auto flag = runFsdvln("world info --bogus " + exampleWorld("demo"));
   CHECK(flag.exit_code != 0);
   CHECK(countLines(flag.err) == 1);
   CHECK(flag.err.rfind("fsdvln: error: ", 0) == 0);

@@ -9,6 +9,7 @@
 #include "worlds/describe.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "support/support.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
@@ -280,8 +281,7 @@ TEST_CASE("the generator refuses sizes outside 100-3000 m", "[generator]") {
 
 TEST_CASE("the shipped examples regenerate byte for byte", "[generator]") {
   for (Style s : kAllStyles) {
-    const std::string path =
-        std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/" + std::string(toString(s)) + ".json";
+    const std::string path = fsd::test::exampleWorld(std::string(toString(s)));
     INFO(path);
     const World shipped = loadWorld(path);
     REQUIRE(shipped.style == s);

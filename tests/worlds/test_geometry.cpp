@@ -5,6 +5,7 @@
 #include <string>
 
 #include "worlds/footprint.h"
+#include "support/support.h"
 #include "worlds/geometry.h"
 #include "worlds/world.h"
 #include "worlds/world_json.h"
@@ -441,7 +442,7 @@ TEST_CASE("each shape decomposes into the documented primitives", "[geometry]") 
 }
 
 TEST_CASE("every primitive of the demo world stays in its footprint and height", "[geometry]") {
-  const World w = loadWorld(std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json");
+  const World w = loadWorld(fsd::test::exampleWorld("demo"));
   const auto all = decompose(w);
   REQUIRE(all.size() >= w.buildings.size());
   std::vector<std::vector<Primitive>> per(w.buildings.size());

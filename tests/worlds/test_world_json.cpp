@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "support/support.h"
 #include "worlds/world_json.h"
 
 using namespace fsd::worlds;
@@ -313,7 +314,7 @@ TEST_CASE("bad files: shape parameters out of range", "[world_json][errors]") {
 }
 
 TEST_CASE("loading a file names it, and a missing file is one line", "[world_json][errors]") {
-  const std::string path = std::string(FSDVLN_SOURCE_DIR) + "/worlds/examples/demo.json";
+  const std::string path = fsd::test::exampleWorld("demo");
   const World w = loadWorld(path);
   CHECK(w.buildings.size() >= 16);
   try {

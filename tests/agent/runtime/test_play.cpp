@@ -190,7 +190,7 @@ TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in e
           const double r = ray.at(u, v);
           if (g >= maxRange - 1e-3 || r >= maxRange - 1e-3) continue;
           ++both;
-          agree += std::abs(g - r) <= simulator.config().octree_resolution ? 1 : 0;
+          agree += std::abs(g - r) <= simulator.config().occupancy.resolution_m ? 1 : 0;
         }
       }
     }

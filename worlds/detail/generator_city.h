@@ -1,10 +1,8 @@
-// Internal to the city generator (worlds/generator*.cpp): the seeded random source, the placer
-// that keeps footprints clear of each other and of the streets through a spatial grid, and the
-// pieces the style recipes share. Not a public header.
+// Internal to the city generator (worlds/generator*.cpp), not a public header: the city being
+// built, with the placer that keeps footprints clear of each other, of the streets and of open
+// ground through spatial grids, and the seeded random source every recipe draws from.
 #pragma once
 
-#include <cstdint>
-#include <initializer_list>
 #include <set>
 #include <string>
 #include <vector>
@@ -89,41 +87,5 @@ class City {
   FootprintGrid taken_;
   std::set<std::string> landmarkPhrases_;
 };
-
-// Building makers shared by the styles. All sizes in metres.
-Building makeBox(Vec2 c, double w, double d, double h, double yaw_deg = 0);
-Building makeRound(Shape shape, Vec2 c, double diameter, double h);
-void paint(Building& b, Color c, Rng& rng);   // colour word and a slightly varied rgb of it
-void addSpire(Building& b, double fraction);  // roof spire taking `fraction` of the height
-
-// Streets on a jittered grid: centre lines across the whole city, widths from `widths`.
-struct StreetGrid {
-  std::vector<double> xs, xw, ys, yw;  // centre lines and widths
-};
-StreetGrid makeStreetGrid(City& city, double gapLo, double gapHi, double yLo,
-                          std::initializer_list<double> widths);
-// The blocks between the grid's streets (and the city edge / `yLo`), shrunk by the margin.
-std::vector<Rect> blocksOf(const City& city, const StreetGrid& grid, double yLo);
-// Guillotine split of a block into lots no side longer than maxSide, `gap` between lots.
-std::vector<Rect> splitLots(Rng& rng, const Rect& block, double maxSide, double minSide,
-                            double gap);
-
-// Landmarks the style proposes at a point; `foot` is the largest footprint side to use.
-using LandmarkMaker = Building (*)(City& city, Vec2 at, double foot);
-// A landmark of the common shapes (box, cylinder, tiered, pagoda, lshape, dome), height in
-// [hLo, hHi], with spires now and then.
-Building genericLandmark(City& city, Vec2 at, double foot, std::initializer_list<Shape> shapes,
-                         std::initializer_list<Color> colors,
-                         std::initializer_list<Windows> windows, double hLo, double hHi);
-// Spreads landmarks over the city: one per cell of a grid over the inner area, then more
-// anywhere until there are at least 8.
-void placeLandmarks(City& city, LandmarkMaker make);
-
-// The style recipes, one per file.
-void buildDowntown(City& city);
-void buildIndustrial(City& city);
-void buildPark(City& city);
-void buildVillage(City& city);
-void buildHarbor(City& city);
 
 }  // namespace fsd::worlds::gen

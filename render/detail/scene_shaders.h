@@ -1,5 +1,6 @@
-// GLSL 330 core sources of the scene renderer (internal to render/): the lit scene (facades with
-// their procedural windows, and plain surfaces), and the sky gradient drawn behind everything.
+// GLSL 330 core sources of the scene renderer (internal to render/, not a public header): the lit
+// scene (facades with their procedural windows, and plain surfaces), and the sky gradient drawn
+// behind everything.
 #pragma once
 
 namespace fsd::render::shaders {

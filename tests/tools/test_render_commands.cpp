@@ -3,23 +3,17 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "tools/run_command.h"
+#include "run_command.h"
 
 namespace fs = std::filesystem;
+using fsd::test::exampleWorld;
 using fsd::test::runFsdvln;
-using fsd::test::sourcePath;
-
-namespace {
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("fsdvln-render-" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir / name;
-}
-}  // namespace
+using fsd::test::TempDir;
 
 TEST_CASE("world render writes the frame and its depth as PNG", "[gl]") {
-  const fs::path out = scratch("frame.png"), depth = scratch("depth.png"), mm = scratch("mm.png");
-  const auto r = runFsdvln("world render --world '" + sourcePath("worlds/examples/demo.json") +
+  const TempDir dir("render");
+  const fs::path out = dir / "frame.png", depth = dir / "depth.png", mm = dir / "mm.png";
+  const auto r = runFsdvln("world render --world '" + exampleWorld("demo") +
                            "' --pose 0,-60,20,90 --size 160x120 --out '" + out.string() +
                            "' --depth '" + depth.string() + "' --depth-mm '" + mm.string() + "'");
   INFO(r.err);
@@ -37,12 +31,12 @@ TEST_CASE("world render writes the frame and its depth as PNG", "[gl]") {
   CHECK(millimetres.at<std::uint16_t>(2, 80) == 65535);
   CHECK(millimetres.at<std::uint16_t>(119, 80) < 30000);  // the ground just ahead
   CHECK(fs::exists(depth));
-  fs::remove_all(out.parent_path());
 }
 
 TEST_CASE("world render refuses bad poses and sizes with one line and writes nothing", "[gl]") {
-  const fs::path out = scratch("bad.png");
-  const std::string world = " --world '" + sourcePath("worlds/examples/demo.json") + "'";
+  const TempDir dir("render-bad");
+  const fs::path out = dir / "bad.png";
+  const std::string world = " --world '" + exampleWorld("demo") + "'";
   auto r = runFsdvln("world render" + world + " --pose 0,0,20 --out '" + out.string() + "'");
   CHECK(r.exit_code != 0);
   CHECK(r.err.find("--pose: expected x,y,z,yaw_deg") != std::string::npos);
@@ -54,17 +48,16 @@ TEST_CASE("world render refuses bad poses and sizes with one line and writes not
   CHECK(r.exit_code != 0);
   CHECK(r.err.find("fov") != std::string::npos);
   CHECK_FALSE(fs::exists(out));
-  fs::remove_all(out.parent_path());
 }
 
 TEST_CASE("world map writes the map as PNG at the asked size", "[render]") {
-  const fs::path out = scratch("map.png");
-  const auto r = runFsdvln("world map --world '" + sourcePath("worlds/examples/demo.json") +
+  const TempDir dir("map");
+  const fs::path out = dir / "map.png";
+  const auto r = runFsdvln("world map --world '" + exampleWorld("demo") +
                            "' --size 300 --out '" + out.string() + "'");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const cv::Mat map = cv::imread(out.string(), cv::IMREAD_UNCHANGED);
   CHECK(std::max(map.cols, map.rows) == 300);
   CHECK(map.type() == CV_8UC3);
-  fs::remove_all(out.parent_path());
 }

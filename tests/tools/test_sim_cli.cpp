@@ -4,13 +4,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "../tools/run_command.h"
+#include "run_command.h"
 
+using fsd::test::exampleWorld;
 using fsd::test::runFsdvln;
-using fsd::test::sourcePath;
 
 TEST_CASE("sim run prints a step record per waypoint, then the summary line", "[sim][cli]") {
-  const auto r = runFsdvln("sim run --world " + sourcePath("worlds/examples/demo.json") +
+  const auto r = runFsdvln("sim run --world " + exampleWorld("demo") +
                            " --start 0,-40,10,90 --actions forward_9,turn_left,forward_9,stop,forward_3"
                            " --goal 0,0,10");
   CHECK(r.exit_code == 0);
@@ -23,7 +23,7 @@ TEST_CASE("sim run prints a step record per waypoint, then the summary line", "[
 }
 
 TEST_CASE("sim run: a collision still exits 0, bad input is a one-line error", "[sim][cli]") {
-  const std::string world = " --world " + sourcePath("worlds/examples/demo.json");
+  const std::string world = " --world " + exampleWorld("demo");
   const auto hit = runFsdvln("sim run" + world + " --start -25,5,10,90 --actions forward_9,forward_9,stop");
   CHECK(hit.exit_code == 0);
   CHECK(hit.out.find("\"reason\":\"collision\",\"ignored\":1") != std::string::npos);
@@ -41,10 +41,10 @@ TEST_CASE("sim run: a collision still exits 0, bad input is a one-line error", "
 
 TEST_CASE("sim run --episode takes world, start, goal and reference from the file", "[sim][cli]") {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "fsdvln-sim-cli";
+  const fsd::test::TempDir temp("sim-cli");
+  const fs::path dir = temp.path();
   fs::create_directories(dir / "eps");
-  fs::copy_file(sourcePath("worlds/examples/demo.json"), dir / "demo.json",
-                fs::copy_options::overwrite_existing);
+  fs::copy_file(exampleWorld("demo"), dir / "demo.json");
   std::ofstream(dir / "eps" / "e.jsonl")
       << R"({"schema": "fsdvln.episode/1", "episode_id": "a", "world": "../demo.json", "instruction": "x", "start": {"position": [0, -40, 10], "yaw_deg": 0}, "goal": {"position": [0, 0, 10]}})" "\n"
       << R"({"schema": "fsdvln.episode/1", "episode_id": "b", "world": "../demo.json", "instruction": "y", "start": {"position": [0, -40, 10], "yaw_deg": 90}, "goal": {"position": [0, -22, 10]}, "reference_path": [[0, -40, 10, 90], [0, -31, 10, 90], [0, -22, 10, 90]], "reference_actions": ["forward_9", "forward_9", "stop"]})" "\n";
@@ -60,5 +60,4 @@ TEST_CASE("sim run --episode takes world, start, goal and reference from the fil
                              (dir / "demo.bt").string());
   CHECK(oct.exit_code == 0);
   CHECK(fs::file_size(dir / "demo.bt") > 1000);
-  fs::remove_all(dir);
 }
