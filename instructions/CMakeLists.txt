@@ -2,4 +2,4 @@
 # (no OpenCV type in this module's headers).
 fsd_add_module(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}
   PUBLIC_DEPS sim
-  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs Threads::Threads)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)

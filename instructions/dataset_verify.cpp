@@ -187,6 +187,7 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir,
 
 std::string verificationText(const std::vector<SplitVerification>& splits) {
   using Align = Table::Align;
+  // The minimum widths keep the columns where `dataset verify` has always printed them.
   Table table({{"split", Align::Left, 11},
                {"episodes", Align::Right, 9},
                {"SR %", Align::Right, 8},

@@ -25,8 +25,8 @@ struct EpisodeConfig {
   double straight_keep_fraction = 0.25;  // a turn-free reference is kept this often, else redrawn
   double goal_min_gap_m = 4, goal_max_gap_m = 20;  // goal distance from the target's surface
   double landmark_target_fraction = 0.6;  // targets drawn from landmark-tagged buildings
-  double goal_radius_m = 20;
-  int max_steps = 100;
+  double goal_radius_m = sim::kDefaultGoalRadius;
+  int max_steps = sim::kDefaultMaxSteps;
   int attempts = 40;  // draws of target, goal and start before an episode is given up
 };
 

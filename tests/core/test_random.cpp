@@ -21,7 +21,7 @@ TEST_CASE("uniform takes the top 53 bits of one raw draw", "[core][random]") {
   }
 }
 
-TEST_CASE("integer always draws once; integerIfRange skips a single value", "[core][random]") {
+TEST_CASE("integer always draws once, integerIfRange skips a single value", "[core][random]") {
   Rng a(5), b(5);
   std::mt19937_64 raw(5);
   CHECK(a.integer(3, 3) == 3);

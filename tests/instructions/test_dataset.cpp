@@ -189,7 +189,8 @@ TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]"
   CHECK(buildError(c) == builtDataset() + ": already exists (use --force to replace it)");
   CHECK_FALSE(fs::exists(out));
   for (const std::string& e : {buildError(c)}) CHECK(e.find('\n') == std::string::npos);
-  CHECK(verifyError(out, std::nullopt, 1) == out + ": expected a data set folder, got no such folder");
+  CHECK(verifyError(out, std::nullopt, 1) ==
+        out + ": expected a data set folder, got no such folder");
   CHECK(verifyError(builtDataset(), std::string("test"), 1) ==
         "--split: expected one of train, val_seen, val_unseen, got \"test\"");
 }
