@@ -50,6 +50,36 @@ struct Episode {
   Extras extras;
 };
 
+// An episode as one run plays it: a data set episode, or one that a scenario or the command
+// line puts together, with their fields merged in by resolveEpisode. The runner, the policy, the
+// metrics and the run dump read everything about the episode from here.
+struct ResolvedEpisode {
+  // `episode.world` is the label the run dump names ("generated:STYLE:SEED" for a generated
+  // world, whose world_path is empty).
+  Episode episode;
+  // A made-up episode may have no goal, and then no metrics; `episode.goal` holds only when set.
+  bool has_goal = false;
+  std::optional<Goal> goal() const {
+    return has_goal ? std::optional<Goal>(episode.goal) : std::nullopt;
+  }
+};
+
+// What a scenario or the command line puts in place of an episode's fields; what is absent comes
+// from the episode, or from the defaults when there is none.
+struct EpisodeOverrides {
+  std::optional<std::string> world;  // the label; world_path is then the file to load, if any
+  std::string world_path;
+  std::optional<FilePose> start;
+  std::optional<std::string> instruction;
+  std::optional<Goal> goal;
+  std::optional<double> goal_radius_m;  // a new radius for the episode's own goal
+  std::optional<int> max_steps;
+};
+
+// The one merge of an episode (nullopt: none, so everything comes from the overrides) with what
+// a run puts in its place. The episode's id, reference path, reference actions and clauses stay.
+ResolvedEpisode resolveEpisode(std::optional<Episode> base, const EpisodeOverrides& overrides);
+
 // Reads every episode of a `.jsonl` file (blank lines skipped); throws fsd::Error naming
 // FILE:LINE on the first bad line. Unknown fields are kept and warned about.
 std::vector<Episode> loadEpisodes(const std::string& path);

@@ -11,9 +11,9 @@ namespace fsd::sim {
 using worlds::Vec3;
 
 namespace {
-constexpr MetricConvention kConventions[] = {MetricConvention::Textbook,
-                                             MetricConvention::AerialVln, MetricConvention::OpenFly,
-                                             MetricConvention::CityNav, MetricConvention::TravelUav};
+constexpr MetricConvention kConventions[] = {
+    MetricConvention::Textbook, MetricConvention::AerialVln, MetricConvention::OpenFly,
+    MetricConvention::CityNav, MetricConvention::TravelUav};
 
 double dist3(Vec3 a, Vec3 b) { return norm(a - b); }
 double dist2(Vec3 a, Vec3 b) { return std::hypot(a.x - b.x, a.y - b.y); }
@@ -102,6 +102,11 @@ MetricsInput metricsInput(const Episode& e) {
   return in;
 }
 
+std::optional<MetricsInput> metricsInput(const ResolvedEpisode& e) {
+  if (!e.has_goal) return std::nullopt;
+  return metricsInput(e.episode);
+}
+
 EpisodeMetrics computeMetrics(const std::vector<StepRecord>& steps, const MetricsInput& input,
                               MetricConvention convention) {
   EpisodeMetrics m;
@@ -127,7 +132,8 @@ EpisodeMetrics computeMetrics(const std::vector<StepRecord>& steps, const Metric
   auto goalDistance = [&](Vec3 p) { return rules.planar_ne ? dist2(p, goal) : dist3(p, goal); };
 
   // TravelUAV measures NE to the last reference point; everyone else to the goal.
-  const Vec3 ne_target = convention == MetricConvention::TravelUav && !ref.empty() ? ref.back() : goal;
+  const Vec3 ne_target =
+      convention == MetricConvention::TravelUav && !ref.empty() ? ref.back() : goal;
   m.ne_m = rules.planar_ne ? dist2(end, ne_target) : dist3(end, ne_target);
 
   const bool ended_ok = last.reason == EndReason::Stop || rules.success_any_end ||

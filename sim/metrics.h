@@ -60,11 +60,11 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& episodes);
 
 // The reference positions of an episode (empty when it has none) and its goal.
 MetricsInput metricsInput(const Episode& episode);
+// The same for a run's episode; nullopt without a goal (no metrics then).
+std::optional<MetricsInput> metricsInput(const ResolvedEpisode& episode);
 
-// `fsdvln.metrics/1` as one compact JSON object (the `metrics` of a summary line) or as a file
-// (readable layout, newline at the end).
+// `fsdvln.metrics/1` as one compact JSON object; sim/metrics_json.h gives the JSON value.
 std::string metricsJson(const EpisodeMetrics& m, bool with_schema = true);
-std::string metricsFileText(const EpisodeMetrics& m);
 std::string aggregateJson(const AggregateMetrics& m);
 
 }  // namespace fsd::sim

@@ -1,5 +1,4 @@
-#include "sim/metrics.h"
-#include "core/json_reader.h"
+#include "sim/metrics_json.h"
 
 namespace fsd::sim {
 
@@ -8,8 +7,9 @@ using json::Json;
 namespace {
 Json number(double v) { return roundForFile(v); }
 Json optional(const std::optional<double>& v) { return v ? number(*v) : Json(nullptr); }
+}  // namespace
 
-Json episodeObject(const EpisodeMetrics& m, bool with_schema) {
+Json metricsToJson(const EpisodeMetrics& m, bool with_schema) {
   Json j;
   if (with_schema) j["schema"] = kMetricsSchema;
   j["convention"] = conventionName(m.convention);
@@ -25,14 +25,9 @@ Json episodeObject(const EpisodeMetrics& m, bool with_schema) {
   j["mission_time_s"] = number(m.mission_time_s);
   return j;
 }
-}  // namespace
 
 std::string metricsJson(const EpisodeMetrics& m, bool with_schema) {
-  return episodeObject(m, with_schema).dump();
-}
-
-std::string metricsFileText(const EpisodeMetrics& m) {
-  return json::dumpReadable(episodeObject(m, true));
+  return metricsToJson(m, with_schema).dump();
 }
 
 std::string aggregateJson(const AggregateMetrics& m) {

@@ -1,6 +1,6 @@
 #include "sim/script_run.h"
 
-#include "core/json_reader.h"
+#include "sim/metrics_json.h"
 
 namespace fsd::sim {
 
@@ -30,7 +30,7 @@ std::string summaryJson(const Simulator& sim, const ScriptOutcome& outcome) {
   s["reason"] = reason ? Json(reason) : Json(nullptr);
   s["ignored"] = outcome.ignored;
   s["sim_time_s"] = roundForFile(sim.simTime());
-  s["metrics"] = outcome.metrics ? Json::parse(metricsJson(*outcome.metrics)) : Json(nullptr);
+  s["metrics"] = outcome.metrics ? metricsToJson(*outcome.metrics) : Json(nullptr);
   Json j;
   j["summary"] = s;
   return j.dump();

@@ -38,6 +38,7 @@ struct StepRecord {
 
 // One compact JSON object, fields in the order of DESIGN.md; lengths rounded to the micrometre
 // and times to the microsecond so that records read well and the same steps give the same bytes.
+// sim/step_record_json.h gives the JSON value.
 std::string stepRecordJson(const StepRecord& record);
 
 // The rounding stepRecordJson applies, for other writers (trajectory, metrics) to share.

@@ -1,7 +1,6 @@
 #include <cmath>
 
-#include "sim/step_record.h"
-#include "core/json_reader.h"
+#include "sim/step_record_json.h"
 
 namespace fsd::sim {
 
@@ -31,7 +30,7 @@ json::Json vec3(worlds::Vec3 v) {
 }
 }  // namespace
 
-std::string stepRecordJson(const StepRecord& r) {
+json::Json stepRecordToJson(const StepRecord& r) {
   json::Json j;
   j["step"] = r.step;
   j["action"] = r.action ? json::Json(actionName(*r.action)) : json::Json(nullptr);
@@ -53,7 +52,9 @@ std::string stepRecordJson(const StepRecord& r) {
   j["decision_ms"] = r.decision_ms ? json::Json(roundForFile(*r.decision_ms, 1e-3))
                                    : json::Json(nullptr);
   j["vlsf_version"] = r.vlsf_version ? json::Json(*r.vlsf_version) : json::Json(nullptr);
-  return j.dump();
+  return j;
 }
+
+std::string stepRecordJson(const StepRecord& r) { return stepRecordToJson(r).dump(); }
 
 }  // namespace fsd::sim

@@ -11,7 +11,7 @@ namespace {
 void setupFly(CLI::App& parent) {
   struct Args {
     std::string world, start, out = "fly-output";
-    double warn = 5;
+    double warn_m = 5;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
@@ -22,13 +22,14 @@ void setupFly(CLI::App& parent) {
                   "x,y,z,yaw_deg (default: above the middle of the first street, 20 m up)");
   cmd->add_option("--out", args->out, "folder for snap, depth and map pictures")
       ->capture_default_str();
-  cmd->add_option("--warn", args->warn, "warn when a move ends closer than this to a building (m)")
+  cmd->add_option("--warn", args->warn_m,
+                  "warn when a move ends closer than this to a building (m)")
       ->capture_default_str();
   cmd->callback([args] {
     fsd::agent::FlyConfig config;
     config.world_file = args->world;
     config.out_dir = args->out;
-    config.clearance_warning_m = args->warn;
+    config.clearance_warning_m = args->warn_m;
     auto world = fsd::worlds::loadWorld(args->world);
     config.start = args->start.empty() ? fsd::agent::defaultFlyStart(world)
                                        : fsd::tools::parsePose("--start", args->start);

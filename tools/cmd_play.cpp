@@ -30,7 +30,7 @@ void setupPlay(CLI::App& parent) {
     options.out_dir = args->out;
     options.video = args->video;
     options.force = args->force;
-    options.metrics = fsd::sim::parseConvention(args->metrics);
+    options.convention = fsd::sim::parseConvention(args->metrics);
     const bool tty = isatty(STDERR_FILENO);
     if (!args->quiet && tty) {
       options.progress = [](const std::string& line) {

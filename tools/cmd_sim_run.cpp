@@ -16,7 +16,7 @@ void setupSimRun(CLI::App& parent) {
   struct Args {
     std::string world, start, actions, goal, episode, metrics = "textbook";
     int index = 0;
-    double radius = fsd::sim::kDefaultGoalRadius;
+    double radius_m = fsd::sim::kDefaultGoalRadius;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
@@ -27,7 +27,7 @@ void setupSimRun(CLI::App& parent) {
                   "comma-separated actions (stop, forward_3, turn_left, turn_right, ascend, "
                   "descend, forward_6, forward_9); default: the episode's reference actions");
   cmd->add_option("--goal", a->goal, "goal position x,y,z: adds metrics to the summary");
-  CLI::Option* radius = cmd->add_option("--radius", a->radius,
+  CLI::Option* radius = cmd->add_option("--radius", a->radius_m,
                                         "goal radius in metres (default 20, or the episode's)");
   cmd->add_option("--episode", a->episode, "episode file (fsdvln.episode/1 JSON lines)");
   cmd->add_option("--index", a->index, "0-based episode index in --episode (default 0)");
@@ -38,48 +38,42 @@ void setupSimRun(CLI::App& parent) {
     const sim::MetricConvention convention = sim::parseConvention(a->metrics);
     std::optional<sim::Episode> episode;
     if (!a->episode.empty()) episode = sim::loadEpisode(a->episode, a->index);
-
-    std::string world_path = a->world;
-    if (world_path.empty() && episode) world_path = episode->world_path;
-    if (world_path.empty()) throw fsd::Error("sim run: expected --world FILE or --episode FILE");
-
-    sim::FilePose start;
+    // Flags are checked in this order so that a run with several bad ones names the same first.
+    if (a->world.empty() && !episode) {
+      throw fsd::Error("sim run: expected --world FILE or --episode FILE");
+    }
+    sim::EpisodeOverrides flags;
+    if (!a->world.empty()) {
+      flags.world = a->world;
+      flags.world_path = a->world;
+    }
     if (!a->start.empty()) {
-      start = fsd::tools::parsePose("--start", a->start);
-    } else if (episode) {
-      start = episode->start;
-    } else {
+      flags.start = fsd::tools::parsePose("--start", a->start);
+    } else if (!episode) {
       throw fsd::Error("sim run: expected --start x,y,z,yaw_deg (or --episode FILE)");
     }
-
-    std::vector<sim::Action> actions;
+    std::optional<std::vector<sim::Action>> actions;
     if (!a->actions.empty()) {
       actions = sim::parseActionList(a->actions);
-    } else if (episode && !episode->reference_actions.empty()) {
-      actions = episode->reference_actions;
-    } else {
+    } else if (!episode || episode->reference_actions.empty()) {
       throw fsd::Error("sim run: expected --actions a,b,c (or an episode with reference_actions)");
     }
-
-    std::optional<sim::MetricsInput> metrics;
-    if (episode) metrics = sim::metricsInput(*episode);
     if (!a->goal.empty()) {
       const auto g = fsd::tools::parseNumberList("--goal", a->goal, 3, "x,y,z");
-      if (!metrics) metrics = sim::MetricsInput{};
-      metrics->goal = {{g[0], g[1], g[2]}, a->radius};
-    } else if (metrics && radius->count() > 0) {
-      metrics->goal.radius_m = a->radius;
+      flags.goal = sim::Goal{{g[0], g[1], g[2]}, a->radius_m};
+    } else if (radius->count() > 0) {
+      flags.goal_radius_m = a->radius_m;
     }
+    const sim::ResolvedEpisode run = sim::resolveEpisode(std::move(episode), flags);
 
-    sim::Simulator simulator(fsd::worlds::loadWorld(world_path));
-    const int max_steps = episode ? episode->max_steps : sim::kDefaultMaxSteps;
-    std::optional<sim::Goal> goal;
-    if (metrics) goal = metrics->goal;
-    fsd::tools::printLine(sim::stepRecordJson(simulator.reset(start, goal, max_steps)));
-    const auto outcome = sim::runScript(simulator, actions, metrics, convention,
-                                        [](const sim::StepRecord& r) {
-                                          fsd::tools::printLine(sim::stepRecordJson(r));
-                                        });
+    sim::Simulator simulator(fsd::worlds::loadWorld(run.episode.world_path));
+    const sim::FilePose& start = run.episode.start;
+    fsd::tools::printLine(
+        sim::stepRecordJson(simulator.reset(start, run.goal(), run.episode.max_steps)));
+    const auto outcome = sim::runScript(
+        simulator, actions ? *actions : run.episode.reference_actions, sim::metricsInput(run),
+        convention,
+        [](const sim::StepRecord& r) { fsd::tools::printLine(sim::stepRecordJson(r)); });
     fsd::tools::printLine(sim::summaryJson(simulator, outcome));
   });
 }

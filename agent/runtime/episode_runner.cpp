@@ -6,20 +6,16 @@
 
 namespace fsd::agent {
 
-RunResult runEpisode(Environment& env, Policy& policy, const EpisodeSpec& spec,
+RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs, const std::function<void(const StepView&)>& on_step) {
   sim::Simulator& simulator = env.sim();
-  EpisodeContext context;
-  context.instruction = spec.instruction;
-  context.start = spec.start;
-  context.goal = spec.goal;
-  context.episode = spec.episode;
-  policy.reset(context);
+  policy.reset(episode.episode);
 
   const bool wantFrames = needs.frames || policy.needsFrames();
   const bool wantDepth = needs.depth || policy.needsDepth();
   RunResult result;
-  const sim::StepRecord* record = &simulator.reset(spec.start, spec.goal, spec.max_steps);
+  const sim::StepRecord* record =
+      &simulator.reset(episode.episode.start, episode.goal(), episode.episode.max_steps);
   sim::DepthImage depth;
   while (true) {
     const cv::Mat* frame = wantFrames ? &env.frame() : nullptr;

@@ -4,23 +4,13 @@
 #pragma once
 
 #include <functional>
-#include <optional>
-#include <string>
 #include <vector>
 
 #include "agent/runtime/environment.h"
 #include "agent/runtime/policy.h"
+#include "sim/episode.h"
 
 namespace fsd::agent {
-
-struct EpisodeSpec {
-  std::string episode_id;
-  std::string instruction;
-  sim::FilePose start;
-  std::optional<sim::Goal> goal;
-  int max_steps = sim::kDefaultMaxSteps;
-  const sim::Episode* episode = nullptr;  // the data set episode, when there is one
-};
 
 // What the caller needs besides what the policy asks for.
 struct RunNeeds {
@@ -41,8 +31,9 @@ struct RunResult {
   bool policy_silent = false;
 };
 
-// Calls `on_step` once per waypoint, step 0 included, in order.
-RunResult runEpisode(Environment& env, Policy& policy, const EpisodeSpec& spec,
+// Resets the policy with the episode and the simulator to its start, goal and step limit; calls
+// `on_step` once per waypoint, step 0 included, in order.
+RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs = {},
                      const std::function<void(const StepView&)>& on_step = {});
 

@@ -1,5 +1,5 @@
 // `fsdvln play`: a scenario played back into a run dump — script playback, oracle playback of a
-// data set episode, and later learned policies.
+// data set episode, or a registered policy.
 #pragma once
 
 #include <functional>
@@ -16,7 +16,7 @@ namespace fsd::agent {
 struct PlayOptions {
   std::string out_dir;
   bool video = false;  // on top of the scenario's dump.video
-  sim::MetricConvention metrics = sim::MetricConvention::Textbook;
+  sim::MetricConvention convention = sim::MetricConvention::Textbook;
   bool force = false;
   // Called once per waypoint with a one-line progress text.
   std::function<void(const std::string&)> progress;
@@ -27,14 +27,15 @@ struct PlayReport {
   sim::EndReason reason = sim::EndReason::None;
   bool script_ended = false;  // the policy fell silent before the episode ended
   std::optional<sim::Contact> contact;
-  std::optional<sim::EpisodeMetrics> metrics;
+  std::optional<sim::EpisodeMetrics> metrics;  // those the dump's metrics.json holds
   std::vector<std::string> files;
   // One line for people: how the run ended and where the dump is.
   std::string summary;
 };
 
-// `scenario_label` names the scenario in messages. Throws fsd::Error on bad input; nothing is
-// left in out_dir then.
+// Resolves the scenario's episode, makes its policy by name ("script" for a `script`, "oracle"
+// for an `episode`, otherwise its `policy`), runs it and records the dump. Throws fsd::Error on
+// bad input, an unknown policy included; nothing is left in out_dir then.
 PlayReport playScenario(const Scenario& scenario, const PlayOptions& options);
 
 }  // namespace fsd::agent

@@ -1,8 +1,10 @@
-// Policies: observation in, action out. The runner asks each policy whether it needs frames or
-// depth, so that runs without images never create a GL context. Script and oracle playback live
-// here; learned policies (reactive, fsd) join behind the same interface.
+// Policies: observation in, action out, and the registry that makes them by name. The runner
+// asks each policy whether it needs frames or depth, so that runs without images never create a
+// GL context. Script and oracle playback live here; learned policies (reactive, fsd) join behind
+// the same interface by registering from their own files.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,14 +23,6 @@ struct DepthImage;
 
 namespace fsd::agent {
 
-// What a policy learns at the start of an episode.
-struct EpisodeContext {
-  std::string instruction;
-  sim::FilePose start;
-  std::optional<sim::Goal> goal;
-  const sim::Episode* episode = nullptr;  // the data set episode, when there is one
-};
-
 // What a policy sees at each step; images only when it asked for them.
 struct Observation {
   const sim::StepRecord* record = nullptr;  // the current waypoint (step 0: the start)
@@ -42,7 +36,9 @@ class Policy {
   virtual std::string name() const = 0;
   virtual bool needsFrames() const { return false; }
   virtual bool needsDepth() const { return false; }
-  virtual void reset(const EpisodeContext& context) = 0;
+  // The episode about to run. A learned policy reads its instruction and start, never its goal
+  // or reference (DESIGN.md); oracle playback is the one that replays the reference.
+  virtual void reset(const sim::Episode& episode) = 0;
   // The next action; nullopt when the policy has nothing more to say (a script that ran out).
   virtual std::optional<sim::Action> act(const Observation& observation) = 0;
 };
@@ -52,7 +48,7 @@ class ScriptPolicy : public Policy {
  public:
   explicit ScriptPolicy(std::vector<sim::Action> actions) : actions_(std::move(actions)) {}
   std::string name() const override { return "script"; }
-  void reset(const EpisodeContext&) override { next_ = 0; }
+  void reset(const sim::Episode&) override { next_ = 0; }
   std::optional<sim::Action> act(const Observation&) override;
   const std::vector<sim::Action>& actions() const { return actions_; }
 
@@ -66,12 +62,32 @@ class ScriptPolicy : public Policy {
 class OraclePolicy : public Policy {
  public:
   std::string name() const override { return "oracle"; }
-  void reset(const EpisodeContext& context) override;
+  void reset(const sim::Episode& episode) override;
   std::optional<sim::Action> act(const Observation&) override;
 
  private:
   std::vector<sim::Action> actions_;
   std::size_t next_ = 0;
 };
+
+// What a policy is made from; each policy takes what it needs and refuses what it lacks.
+struct PolicyOptions {
+  std::optional<std::vector<sim::Action>> script;  // the script policy's actions
+  std::string model_path;                          // a learned policy's model file
+};
+
+using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyOptions&)>;
+
+// Adds a policy to the registry; a second registration of a name throws fsd::Error. It returns
+// true so that a policy's own file can register from a static initialiser:
+//   static const bool registered = fsd::agent::registerPolicy("fsd", makeFsdPolicy);
+// The libraries are static archives, which drop an object file that nothing refers to: a file
+// that only registers must be linked whole (CMake's $<LINK_LIBRARY:WHOLE_ARCHIVE,...>) or be
+// referred to from elsewhere.
+bool registerPolicy(const std::string& name, PolicyFactory factory);
+// Throws fsd::Error "unknown policy 'NAME' (valid: oracle, script)" for a name not registered.
+std::unique_ptr<Policy> makePolicy(const std::string& name, const PolicyOptions& options = {});
+// The registered names, sorted.
+std::vector<std::string> policyNames();
 
 }  // namespace fsd::agent

@@ -7,17 +7,17 @@
 
 #include <opencv2/core.hpp>
 
-#include "agent/runtime/run_recorder.h"
 #include "sim/episode.h"
 #include "sim/step_record.h"
 #include "worlds/world.h"
 
 namespace fsd::agent {
 
-cv::Mat drawRunTopdown(const worlds::World& world, const RunInfo& info,
+cv::Mat drawRunTopdown(const worlds::World& world, const sim::ResolvedEpisode& episode,
                        const std::vector<sim::StepRecord>& steps);
-// `frames[i]` is the frame of step i (empty where none was taken).
-cv::Mat drawRunMontage(const RunInfo& info, const std::vector<sim::StepRecord>& steps,
+// One tile per clause of the episode; `frames[i]` is the frame of step i (empty where none was
+// taken).
+cv::Mat drawRunMontage(const sim::Episode& episode, const std::vector<sim::StepRecord>& steps,
                        const std::vector<cv::Mat>& frames);
 // An episode's map: its reference path, start and goal (`fsdvln world map --episode`).
 cv::Mat drawEpisodeMap(const worlds::World& world, const sim::Episode& episode, int size_px = 1024);

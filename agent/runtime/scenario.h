@@ -4,26 +4,21 @@
 // camera and what to dump. `fsdvln fly` saves flights in this format.
 #pragma once
 
-#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "agent/runtime/run_recorder.h"
+#include "core/extras.h"
 #include "sim/actions.h"
 #include "sim/episode.h"
 #include "worlds/camera.h"
-#include "core/extras.h"
+#include "worlds/generator.h"
 #include "worlds/words.h"
 
 namespace fsd::agent {
 
 inline constexpr const char* kScenarioSchema = "fsdvln.scenario/1";
-
-struct GeneratedWorld {
-  worlds::Style style = worlds::Style::Downtown;
-  std::uint64_t seed = 0;
-  double size_m = 600;
-};
 
 struct EpisodeRef {
   std::string file;       // as written
@@ -31,18 +26,12 @@ struct EpisodeRef {
   int index = 0;
 };
 
-struct DumpSettings {
-  bool frames = true;
-  bool depth = true;
-  bool video = false;
-};
-
 struct Scenario {
   // The world: a path (as written and resolved), or a generated one; neither when the episode
   // names it.
   std::optional<std::string> world;
   std::string world_path;
-  std::optional<GeneratedWorld> generate;
+  std::optional<worlds::GeneratorConfig> generate;  // style, seed and size; the rest default
 
   std::optional<sim::FilePose> start;
   // Exactly one of these drives the UAV.
@@ -61,6 +50,10 @@ struct Scenario {
   bool dump_given = false;
   Extras extras;
 };
+
+// The scenario's episode (its `episode`, read from the file, or none) with the scenario's world,
+// start, goal, instruction and max_steps in place of the episode's (sim::resolveEpisode).
+sim::ResolvedEpisode resolveEpisode(const Scenario& scenario);
 
 // Reads and validates; throws fsd::Error "FILE: /pointer: expected ..., got ...".
 Scenario loadScenario(const std::string& path);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
 
@@ -21,6 +22,27 @@ sim::FilePose readPose(const std::string& label, const Json& v, const std::strin
   return p;
 }
 
+// The camera's own validation (worlds::Camera), so that a scenario accepts exactly the cameras
+// that can be built. Its message "camera: FIELD: expected WHAT, got ..." is turned into this
+// file's "FILE: /camera/FIELD: expected WHAT, got <the value as written>".
+void checkCamera(ObjectReader& r, const worlds::CameraConfig& camera) {
+  try {
+    worlds::Camera check(camera);
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    const std::string prefix = "camera: ";
+    const auto field_end = message.find(": expected ", prefix.size());
+    const auto what_end = message.rfind(", got ");
+    if (message.rfind(prefix, 0) != 0 || field_end == std::string::npos ||
+        what_end == std::string::npos || what_end < field_end) {
+      r.fail("a camera", message);
+    }
+    const std::string field = message.substr(prefix.size(), field_end - prefix.size());
+    const std::size_t what_begin = field_end + std::string(": expected ").size();
+    r.failAt(field, message.substr(what_begin, what_end - what_begin));
+  }
+}
+
 }  // namespace
 
 Scenario parseScenario(const std::string& text, const std::string& label) {
@@ -37,14 +59,17 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
       s.world_path = resolveRelativeTo(label, *s.world);
     } else if (w->is_object()) {
       ObjectReader g(label, *w, "/world");
-      GeneratedWorld gen;
+      worlds::GeneratorConfig gen;
       const auto style = g.optionalWord<worlds::Style>(
-          "style", [](const std::string& x) { return worlds::parseStyle(x); }, worlds::styleWords());
+          "style", [](const std::string& x) { return worlds::parseStyle(x); },
+          worlds::styleWords());
       if (!style) g.failAt("style", "one of " + worlds::styleWords());
       gen.style = *style;
       gen.seed = static_cast<std::uint64_t>(g.integer("seed", 0, (1LL << 53)));
       gen.size_m = g.optionalNumber("size").value_or(600.0);
-      if (!(gen.size_m >= 100 && gen.size_m <= 3000)) g.failAt("size", "a size from 100 to 3000 metres");
+      if (!(gen.size_m >= 100 && gen.size_m <= 3000)) {
+        g.failAt("size", "a size from 100 to 3000 metres");
+      }
       g.finish();
       s.generate = gen;
     } else {
@@ -96,7 +121,8 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
            std::to_string(drivers) + (drivers == 1 ? "" : " of them"));
   }
   if (!s.world && !s.generate && !s.episode) {
-    r.failAt("world", "a world file path or {\"style\", \"seed\"} (only an episode may leave it out)");
+    r.failAt("world",
+             "a world file path or {\"style\", \"seed\"} (only an episode may leave it out)");
   }
   if (!s.start && !s.episode) {
     r.failAt("start", "a start {position, yaw_deg} (only an episode may leave it out)");
@@ -111,22 +137,24 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
     gr.finish();
     s.goal = goal;
   }
-  if (const auto ms = r.optionalInteger("max_steps", 1, 100000)) s.max_steps = static_cast<int>(*ms);
+  if (const auto ms = r.optionalInteger("max_steps", 1, 100000)) {
+    s.max_steps = static_cast<int>(*ms);
+  }
   if (const Json* c = r.get("camera")) {
     ObjectReader cr(label, *c, "/camera");
     s.camera_given = true;
-    s.camera.width = static_cast<int>(cr.optionalInteger("width", 8, 4096).value_or(s.camera.width));
+    s.camera.width =
+        static_cast<int>(cr.optionalInteger("width", 8, 4096).value_or(s.camera.width));
     s.camera.height =
         static_cast<int>(cr.optionalInteger("height", 8, 4096).value_or(s.camera.height));
+    // Checked after each field, so that the first bad field is the one reported.
     if (cr.has("fov_deg")) {
       s.camera.fov_deg = cr.number("fov_deg");
-      if (!(s.camera.fov_deg > 1 && s.camera.fov_deg < 179)) cr.failAt("fov_deg", "a number in (1, 179)");
+      checkCamera(cr, s.camera);
     }
     if (cr.has("pitch_deg")) {
       s.camera.pitch_deg = cr.number("pitch_deg");
-      if (!(s.camera.pitch_deg >= -90 && s.camera.pitch_deg <= 90)) {
-        cr.failAt("pitch_deg", "a number in [-90, 90]");
-      }
+      checkCamera(cr, s.camera);
     }
     cr.finish();
   }

@@ -90,3 +90,51 @@ TEST_CASE("bad episode files give FILE:LINE: /pointer: expected ..., got ...", "
   CHECK(errorOf("\n\n{\"schema\": ").rfind("eps.jsonl:3:", 0) == 0);
   CHECK(errorOf("[1]") == "eps.jsonl:1: /: expected an object, got an array of 1 item");
 }
+
+TEST_CASE("resolveEpisode: overrides win, the episode fills the rest, defaults without one",
+          "[sim][episode]") {
+  fsd::setWarningSink([](const std::string&) {});
+  const Episode base = parseEpisodes(kGood, "data/eps.jsonl").at(0);
+  fsd::setWarningSink(nullptr);
+
+  const ResolvedEpisode same = resolveEpisode(base, {});
+  CHECK(same.has_goal);
+  CHECK(episodeToJson(same.episode) == episodeToJson(base));
+  CHECK(same.episode.world_path == "worlds/demo.json");
+
+  EpisodeOverrides o;
+  o.world = "other.json";
+  o.world_path = "data/other.json";
+  o.start = FilePose{{1, 2, 3}, 45};
+  o.instruction = "go north";
+  o.max_steps = 7;
+  o.goal_radius_m = 5;  // the episode's own goal, a new radius
+  const ResolvedEpisode r = resolveEpisode(base, o);
+  CHECK(r.episode.episode_id == "e1");
+  CHECK(r.episode.world == "other.json");
+  CHECK(r.episode.world_path == "data/other.json");
+  CHECK(r.episode.start.position.y == 2);
+  CHECK(r.episode.instruction == "go north");
+  CHECK(r.episode.max_steps == 7);
+  REQUIRE(r.goal());
+  CHECK(r.goal()->position.x == 9);
+  CHECK(r.goal()->radius_m == 5);
+  CHECK(r.episode.reference_path.size() == 2);
+  CHECK(r.episode.reference_actions.size() == 2);
+  CHECK(r.episode.clauses.size() == 1);
+
+  o.goal = Goal{{0, 50, 10}, 20};  // a whole goal wins over a radius alone
+  CHECK(resolveEpisode(base, o).goal()->radius_m == 20);
+
+  EpisodeOverrides flags;
+  flags.start = FilePose{{0, 0, 10}, 0};
+  flags.goal_radius_m = 5;  // no goal to apply it to
+  const ResolvedEpisode bare = resolveEpisode(std::nullopt, flags);
+  CHECK_FALSE(bare.goal());
+  CHECK(bare.episode.episode_id.empty());
+  CHECK(bare.episode.instruction.empty());
+  CHECK(bare.episode.max_steps == kDefaultMaxSteps);
+  CHECK(bare.episode.reference_actions.empty());
+  flags.goal = Goal{{0, 50, 10}, 20};
+  CHECK(resolveEpisode(std::nullopt, flags).goal()->position.y == 50);
+}

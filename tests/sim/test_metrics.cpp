@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include "sim/metrics.h"
+#include "sim/metrics_json.h"
 #include "core/error.h"
 
 using namespace fsd::sim;
@@ -71,7 +72,8 @@ TEST_CASE("aerialvln: NE and OSR in xy, success at stop or at the step limit, no
   CHECK(*m.ndtw == Approx(kNdtw));
   CHECK(computeMetrics(flight(EndReason::StepLimit), input(), MetricConvention::AerialVln).success);
   CHECK_FALSE(computeMetrics(flight(EndReason::StepLimit), input()).success);  // textbook
-  CHECK_FALSE(computeMetrics(flight(EndReason::OutOfBounds), input(), MetricConvention::AerialVln).success);
+  CHECK_FALSE(
+      computeMetrics(flight(EndReason::OutOfBounds), input(), MetricConvention::AerialVln).success);
 }
 
 TEST_CASE("openfly: 3D, strict radius, SPL straight distance over 1e-3 + walked, unclamped",
@@ -110,12 +112,14 @@ TEST_CASE("traveluav: NE to the last reference point, SPL on L_ref - 20", "[sim]
   CHECK(m.ne_m == Approx(13.152946437965905));  // to (20, 25, 10)
   CHECK(m.success);
   CHECK(*m.spl == Approx(25.0 / 30.0));  // L = 45 - 20, max(L / max(L, 30), 0)
-  CHECK_FALSE(computeMetrics(flight(EndReason::StepLimit), input(), MetricConvention::TravelUav).success);
+  CHECK_FALSE(
+      computeMetrics(flight(EndReason::StepLimit), input(), MetricConvention::TravelUav).success);
 }
 
 TEST_CASE("a collision is never a success, in any convention", "[sim][metrics]") {
   for (const char* name : {"textbook", "aerialvln", "openfly", "citynav", "traveluav"}) {
-    const auto m = computeMetrics(flight(EndReason::Collision, true), input(), parseConvention(name));
+    const auto m =
+        computeMetrics(flight(EndReason::Collision, true), input(), parseConvention(name));
     CHECK_FALSE(m.success);
     CHECK(m.collided);
     if (m.spl) CHECK(*m.spl == 0);
@@ -133,11 +137,33 @@ TEST_CASE("aggregates are means, metrics.json has DESIGN.md's fields", "[sim][me
   CHECK(a.collision_rate == Approx(0.5));
   CHECK(*a.spl == Approx(0.5));
   const std::string j = metricsJson(ok);
-  for (const char* f : {"\"schema\":\"fsdvln.metrics/1\"", "\"convention\":\"textbook\"", "\"ne_m\":",
-                        "\"success\":true", "\"oracle_success\":", "\"spl\":", "\"ndtw\":",
-                        "\"sdtw\":", "\"path_length_m\":30.0", "\"steps\":5", "\"collided\":false",
-                        "\"mission_time_s\":11.0"}) {
+  for (const char* f : {"\"schema\":\"fsdvln.metrics/1\"", "\"convention\":\"textbook\"",
+                        "\"ne_m\":", "\"success\":true", "\"oracle_success\":", "\"spl\":",
+                        "\"ndtw\":", "\"sdtw\":", "\"path_length_m\":30.0", "\"steps\":5",
+                        "\"collided\":false", "\"mission_time_s\":11.0"}) {
     CHECK(j.find(f) != std::string::npos);
   }
   CHECK(aggregateJson(a).find("\"collision_rate\": 0.5") != std::string::npos);
+}
+
+TEST_CASE("a run's metrics input: its goal and reference positions, none without a goal",
+          "[sim][metrics]") {
+  ResolvedEpisode run;
+  run.episode.goal = Goal{{30, 12, 25}, 15};
+  run.episode.reference_path = {{{0, 0, 10}, 0}, {{20, 0, 10}, 0}};
+  CHECK_FALSE(metricsInput(run));
+  run.has_goal = true;
+  const auto in = metricsInput(run);
+  REQUIRE(in);
+  CHECK(in->goal.radius_m == 15);
+  REQUIRE(in->reference_path.size() == 2);
+  CHECK(in->reference_path[1].x == 20);
+}
+
+TEST_CASE("the metrics value and the metrics line are the same object", "[sim][metrics]") {
+  const auto m = computeMetrics(flight(), input(), MetricConvention::AerialVln);
+  CHECK(metricsToJson(m).dump() == metricsJson(m));
+  CHECK(metricsToJson(m, false).dump() == metricsJson(m, false));
+  CHECK_FALSE(metricsToJson(m, false).contains("schema"));
+  CHECK(metricsToJson(m)["spl"].is_null());
 }

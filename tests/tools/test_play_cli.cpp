@@ -24,15 +24,16 @@ TEST_CASE("play writes a dump and says how the run ended", "[cli][gl]") {
                            out.string());
   REQUIRE(r.exit_code == 0);
   CHECK(countLines(r.out) == 1);
-  CHECK(r.out.rfind("play: 4 steps, collision with c01 (the tall red cylindrical tower); dump in ", 0) == 0);
+  CHECK(r.out.rfind("play: 4 steps, collision with c01 (the tall red cylindrical tower); dump in ",
+                    0) == 0);
   CHECK(fs::exists(out / "trajectory.json"));
   CHECK(fs::exists(out / "frames" / "0004.png"));
   // A second run into the same folder is refused, and leaves the first alone.
   const auto again = runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " +
                                out.string());
   CHECK(again.exit_code == 1);
-  CHECK(countLines(again.err) == 1);
-  CHECK(again.err.find("use --force") != std::string::npos);
+  CHECK(again.err ==
+        "fsdvln: error: " + out.string() + ": already exists (use --force to replace it)\n");
   CHECK(fs::exists(out / "trajectory.json"));
   fs::remove_all(out);
 }
@@ -52,6 +53,21 @@ TEST_CASE("play: bad scenarios and flags are one-line errors with nothing writte
                               out.string() + " --metrics nasa");
   CHECK(conv.exit_code == 1);
   CHECK(countLines(conv.err) == 1);
+  CHECK_FALSE(fs::exists(out));
+  fs::remove(scenario);
+}
+
+TEST_CASE("play: a policy that is not registered is one line naming those that are", "[cli]") {
+  const fs::path out = tempPath("policy");
+  fs::remove_all(out);
+  const fs::path scenario = tempPath("policy-scenario.json");
+  std::ofstream(scenario) << R"({"schema": "fsdvln.scenario/1", "world": ")" +
+                                 sourcePath("worlds/examples/demo.json") +
+                                 R"(", "start": {"position": [0, -110, 10]}, "policy": "fsd"})";
+  const auto r = runFsdvln("play " + scenario.string() + " --out " + out.string());
+  CHECK(r.exit_code == 1);
+  CHECK(r.out.empty());
+  CHECK(r.err == "fsdvln: error: unknown policy 'fsd' (valid: oracle, script)\n");
   CHECK_FALSE(fs::exists(out));
   fs::remove(scenario);
 }

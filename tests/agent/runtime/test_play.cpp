@@ -4,7 +4,6 @@
 #include <fstream>
 #include <map>
 #include <sstream>
-#include <unistd.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
@@ -17,6 +16,9 @@
 #include "render/scene_renderer.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "core/json_reader.h"
+#include "sim/metrics.h"
+#include "support/support.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;
@@ -25,18 +27,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string source(const std::string& rel) { return std::string(FSDVLN_SOURCE_DIR) + "/" + rel; }
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    static int n = 0;
-    path = fs::temp_directory_path() /
-           ("fsdvln-" + name + "-" + std::to_string(getpid()) + "-" + std::to_string(n++));
-    fs::remove_all(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
+using fsd::test::sourcePath;
+using TempDir = fsd::test::TempDir;
 
 // Every file of a dump, relative path -> bytes.
 std::map<std::string, std::string> dumpFiles(const fs::path& dir) {
@@ -50,7 +42,7 @@ std::map<std::string, std::string> dumpFiles(const fs::path& dir) {
 PlayReport play(const std::string& scenario, const fs::path& out) {
   PlayOptions o;
   o.out_dir = out.string();
-  return playScenario(loadScenario(source(scenario)), o);
+  return playScenario(loadScenario(sourcePath(scenario)), o);
 }
 
 }  // namespace
@@ -60,10 +52,10 @@ TEST_CASE("every shipped scenario plays into a complete dump, twice the same byt
                            "collision"}) {
     INFO(name);
     const std::string scenario = std::string("scenarios/") + name + ".json";
-    TempDir a(name), b(name);
-    const PlayReport ra = play(scenario, a.path);
-    play(scenario, b.path);
-    const auto fa = dumpFiles(a.path), fb = dumpFiles(b.path);
+    TempDir a(name, false), b(name, false);
+    const PlayReport ra = play(scenario, a.path());
+    play(scenario, b.path());
+    const auto fa = dumpFiles(a.path()), fb = dumpFiles(b.path());
     CHECK(fa == fb);
     const int steps = ra.steps;
     for (int i = 0; i <= steps; ++i) {
@@ -82,13 +74,16 @@ TEST_CASE("every shipped scenario plays into a complete dump, twice the same byt
       CHECK(ra.reason == sim::EndReason::Stop);
       REQUIRE(ra.metrics);
       CHECK(ra.metrics->success);
+      // What play reports is what the dump holds: the metrics are computed once.
+      CHECK(json::parse(fa.at("metrics.json"), "metrics.json").dump() ==
+            sim::metricsJson(*ra.metrics));
     }
   }
 }
 
 TEST_CASE("the collision scenario stops at the contact and names what it hit", "[gl][play]") {
-  TempDir out("collision");
-  const PlayReport r = play("scenarios/collision.json", out.path);
+  TempDir out("collision", false);
+  const PlayReport r = play("scenarios/collision.json", out.path());
   CHECK(r.reason == sim::EndReason::Collision);
   REQUIRE(r.contact);
   CHECK(r.contact->building == "c01");
@@ -101,32 +96,31 @@ TEST_CASE("the collision scenario stops at the contact and names what it hit", "
 TEST_CASE("an existing dump is refused unless forced, and a failed play leaves nothing",
           "[gl][play]") {
   TempDir out("exists");
-  fs::create_directories(out.path);
-  { std::ofstream(out.path / "keep.txt") << "mine"; }
-  CHECK_THROWS_AS(play("scenarios/collision.json", out.path), Error);
+  { std::ofstream(out.path() / "keep.txt") << "mine"; }
+  CHECK_THROWS_AS(play("scenarios/collision.json", out.path()), Error);
   PlayOptions o;
-  o.out_dir = out.path.string();
+  o.out_dir = out.path().string();
   o.force = true;
   // --force replaces run dumps only: a folder of other files is never wiped.
-  CHECK_THROWS_AS(playScenario(loadScenario(source("scenarios/collision.json")), o), Error);
-  CHECK(fs::exists(out.path / "keep.txt"));
-  fs::remove(out.path / "keep.txt");
-  play("scenarios/collision.json", out.path);
-  { std::ofstream(out.path / "stale.txt") << "from an earlier run"; }
-  playScenario(loadScenario(source("scenarios/collision.json")), o);
-  CHECK_FALSE(fs::exists(out.path / "stale.txt"));
-  CHECK(fs::exists(out.path / "trajectory.json"));
+  CHECK_THROWS_AS(playScenario(loadScenario(sourcePath("scenarios/collision.json")), o), Error);
+  CHECK(fs::exists(out.path() / "keep.txt"));
+  fs::remove(out.path() / "keep.txt");
+  play("scenarios/collision.json", out.path());
+  { std::ofstream(out.path() / "stale.txt") << "from an earlier run"; }
+  playScenario(loadScenario(sourcePath("scenarios/collision.json")), o);
+  CHECK_FALSE(fs::exists(out.path() / "stale.txt"));
+  CHECK(fs::exists(out.path() / "trajectory.json"));
 
-  TempDir bad("bad");
+  TempDir bad("bad", false);
   const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1", "world": "missing.json",
       "start": {"position": [0, 0, 10]}, "script": ["stop"]})",
-                                   (bad.path.parent_path() / "s.json").string());
-  o.out_dir = bad.path.string();
+                                   (bad.path().parent_path() / "s.json").string());
+  o.out_dir = bad.path().string();
   o.force = false;
   CHECK_THROWS_AS(playScenario(s, o), Error);
-  CHECK_FALSE(fs::exists(bad.path));
-  for (const auto& e : fs::directory_iterator(bad.path.parent_path())) {
-    CHECK(e.path().filename().string().find(bad.path.filename().string() + ".partial") ==
+  CHECK_FALSE(fs::exists(bad.path()));
+  for (const auto& e : fs::directory_iterator(bad.path().parent_path())) {
+    CHECK(e.path().filename().string().find(bad.path().filename().string() + ".partial") ==
           std::string::npos);
   }
 }
@@ -134,13 +128,12 @@ TEST_CASE("an existing dump is refused unless forced, and a failed play leaves n
 TEST_CASE("a flight piped through fly and saved replays under play to the same trajectory",
           "[gl][play][fly]") {
   TempDir dir("fly");
-  fs::create_directories(dir.path);
   FlyConfig cfg;
-  cfg.world_file = source("worlds/examples/demo.json");
+  cfg.world_file = sourcePath("worlds/examples/demo.json");
   cfg.start = {{0, -110, 2}, 90};
-  cfg.out_dir = (dir.path / "pictures").string();
+  cfg.out_dir = (dir.path() / "pictures").string();
   FlySession session(worlds::loadWorld(cfg.world_file), cfg);
-  const std::string scenario = (dir.path / "flight.json").string();
+  const std::string scenario = (dir.path() / "flight.json").string();
   std::istringstream in("r\nr\nr\nW\nW\nbogus\nundo\nW\na\nw\nstatus\nsnap\ndepth\nmap\nsave " +
                         scenario + "\nquit\n");
   std::ostringstream out;
@@ -148,15 +141,15 @@ TEST_CASE("a flight piped through fly and saved replays under play to the same t
   const std::string text = out.str();
   CHECK(text.find("error: unknown command 'bogus' (type help)") != std::string::npos);
   CHECK(text.find("undid forward_9") != std::string::npos);
-  CHECK(fs::exists(dir.path / "pictures" / "snap_0007.png"));
-  CHECK(fs::exists(dir.path / "pictures" / "depth_0007.png"));
-  CHECK(fs::exists(dir.path / "pictures" / "map_0007.png"));
+  CHECK(fs::exists(dir.path() / "pictures" / "snap_0007.png"));
+  CHECK(fs::exists(dir.path() / "pictures" / "depth_0007.png"));
+  CHECK(fs::exists(dir.path() / "pictures" / "map_0007.png"));
   REQUIRE(fs::exists(scenario));
 
   PlayOptions o;
-  o.out_dir = (dir.path / "replay").string();
+  o.out_dir = (dir.path() / "replay").string();
   playScenario(loadScenario(scenario), o);
-  const std::string traj = readTextFile((dir.path / "replay" / "trajectory.json").string());
+  const std::string traj = readTextFile((dir.path() / "replay" / "trajectory.json").string());
   // The flight's last pose (after 3 ascents, 2 x 9 m, a left turn and 3 m) is where play ends.
   CHECK(traj.find("\"position\":[-1.5,-89.401924,11.0]") != std::string::npos);
   CHECK(session.actions().size() == 7);
@@ -167,7 +160,8 @@ TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in e
   auto context = render::GlContext::create();
   for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor"}) {
     INFO(name);
-    const worlds::World world = worlds::loadWorld(source(std::string("worlds/examples/") + name + ".json"));
+    const worlds::World world =
+        worlds::loadWorld(sourcePath(std::string("worlds/examples/") + name + ".json"));
     EnvironmentConfig cfg;
     cfg.camera.width = 64;
     cfg.camera.height = 64;
@@ -200,12 +194,12 @@ TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in e
 }
 
 TEST_CASE("play with --video writes an MP4 with one frame per step", "[gl][play]") {
-  TempDir out("video");
+  TempDir out("video", false);
   PlayOptions o;
-  o.out_dir = out.path.string();
+  o.out_dir = out.path().string();
   o.video = true;
-  const PlayReport r = playScenario(loadScenario(source("scenarios/collision.json")), o);
-  const fs::path video = out.path / "video.mp4";
+  const PlayReport r = playScenario(loadScenario(sourcePath("scenarios/collision.json")), o);
+  const fs::path video = out.path() / "video.mp4";
   REQUIRE(fs::exists(video));
   cv::VideoCapture cap(video.string());
   REQUIRE(cap.isOpened());

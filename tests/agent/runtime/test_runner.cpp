@@ -1,27 +1,39 @@
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
+
 #include "agent/runtime/environment.h"
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
+#include "agent/runtime/run_recorder.h"
 #include "sim/episode.h"
 #include "core/error.h"
+#include "support/support.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;
 using namespace fsd::agent;
 
+using fsd::test::exampleWorld;
+using fsd::test::sourcePath;
+
 namespace {
-std::string source(const std::string& rel) { return std::string(FSDVLN_SOURCE_DIR) + "/" + rel; }
+// A made-up episode: a start and nothing else, as a script without a goal plays.
+sim::ResolvedEpisode startingAt(const sim::FilePose& start) {
+  sim::EpisodeOverrides o;
+  o.start = start;
+  return sim::resolveEpisode(std::nullopt, o);
+}
 }  // namespace
 
 TEST_CASE("a script runs to its stop without ever starting the renderer", "[runner]") {
-  Environment env(worlds::loadWorld(source("worlds/examples/demo.json")));
+  Environment env(worlds::loadWorld(exampleWorld("demo")));
   ScriptPolicy script({sim::Action::Ascend, sim::Action::Forward9, sim::Action::TurnLeft,
                        sim::Action::Stop});
-  EpisodeSpec spec;
-  spec.start = {{0, -110, 2}, 90};
   int seen = 0;
-  const RunResult r = runEpisode(env, script, spec, {}, [&](const StepView& v) {
+  const RunResult r = runEpisode(env, script, startingAt({{0, -110, 2}, 90}), {},
+                                 [&](const StepView& v) {
     CHECK(v.record.step == seen++);
     CHECK(v.frame == nullptr);
     CHECK(v.depth == nullptr);
@@ -36,11 +48,9 @@ TEST_CASE("a script runs to its stop without ever starting the renderer", "[runn
 }
 
 TEST_CASE("a script that runs out before stop leaves the episode open", "[runner]") {
-  Environment env(worlds::loadWorld(source("worlds/examples/demo.json")));
+  Environment env(worlds::loadWorld(exampleWorld("demo")));
   ScriptPolicy script({sim::Action::Forward3});
-  EpisodeSpec spec;
-  spec.start = {{0, -110, 10}, 90};
-  const RunResult r = runEpisode(env, script, spec);
+  const RunResult r = runEpisode(env, script, startingAt({{0, -110, 10}, 90}));
   CHECK(r.policy_silent);
   CHECK(r.reason == sim::EndReason::None);
   CHECK(r.steps.size() == 2);
@@ -50,14 +60,12 @@ TEST_CASE("depth is cast only when asked for, at the frame camera's size", "[run
   EnvironmentConfig cfg;
   cfg.camera.width = 32;
   cfg.camera.height = 24;
-  Environment env(worlds::loadWorld(source("worlds/examples/demo.json")), cfg);
+  Environment env(worlds::loadWorld(exampleWorld("demo")), cfg);
   ScriptPolicy script({sim::Action::Stop});
-  EpisodeSpec spec;
-  spec.start = {{0, -110, 10}, 90};
   RunNeeds needs;
   needs.depth = true;
   int depths = 0;
-  runEpisode(env, script, spec, needs, [&](const StepView& v) {
+  runEpisode(env, script, startingAt({{0, -110, 10}, 90}), needs, [&](const StepView& v) {
     REQUIRE(v.depth);
     CHECK(v.depth->width == 32);
     CHECK(v.depth->height == 24);
@@ -69,15 +77,10 @@ TEST_CASE("depth is cast only when asked for, at the frame camera's size", "[run
 
 TEST_CASE("oracle playback of the Figure 4 episode follows its reference and succeeds",
           "[runner]") {
-  const sim::Episode ep = sim::loadEpisode(source("scenarios/figure4.jsonl"), 0);
+  const sim::Episode ep = sim::loadEpisode(sourcePath("scenarios/figure4.jsonl"), 0);
   Environment env(worlds::loadWorld(ep.world_path));
   OraclePolicy oracle;
-  EpisodeSpec spec;
-  spec.start = ep.start;
-  spec.goal = ep.goal;
-  spec.max_steps = ep.max_steps;
-  spec.episode = &ep;
-  const RunResult r = runEpisode(env, oracle, spec);
+  const RunResult r = runEpisode(env, oracle, sim::resolveEpisode(ep, {}));
   CHECK(r.reason == sim::EndReason::Stop);
   REQUIRE(r.steps.size() == ep.reference_actions.size() + 1);
   for (std::size_t i = 0; i < ep.reference_path.size(); ++i) {
@@ -88,18 +91,90 @@ TEST_CASE("oracle playback of the Figure 4 episode follows its reference and suc
 }
 
 TEST_CASE("oracle playback without reference actions is a one-line error", "[runner]") {
-  Environment env(worlds::loadWorld(source("worlds/examples/demo.json")));
+  Environment env(worlds::loadWorld(exampleWorld("demo")));
   sim::Episode ep;
   ep.episode_id = "bare";
+  ep.start = {{0, -110, 10}, 90};
   OraclePolicy oracle;
-  EpisodeSpec spec;
-  spec.start = {{0, -110, 10}, 90};
-  spec.episode = &ep;
   try {
-    runEpisode(env, oracle, spec);
+    runEpisode(env, oracle, sim::resolveEpisode(ep, {}));
     FAIL("accepted an episode without reference actions");
   } catch (const Error& e) {
     CHECK(std::string(e.what()) ==
           "oracle playback needs an episode with reference_actions (episode \"bare\" has none)");
   }
+}
+
+namespace {
+// A policy that joins the registry from this file, as a learned policy joins from its own.
+class HoverPolicy : public Policy {
+ public:
+  explicit HoverPolicy(int moves) : moves_(moves) {}
+  std::string name() const override { return "test_hover"; }
+  void reset(const sim::Episode& episode) override {
+    instruction = episode.instruction;
+    left_ = moves_;
+  }
+  std::optional<sim::Action> act(const Observation&) override {
+    return left_-- > 0 ? sim::Action::Ascend : sim::Action::Stop;
+  }
+  std::string instruction;
+
+ private:
+  int moves_, left_ = 0;
+};
+
+const bool kHoverRegistered = registerPolicy("test_hover", [](const PolicyOptions& options) {
+  return std::make_unique<HoverPolicy>(options.model_path.empty() ? 1 : 2);
+});
+}  // namespace
+
+TEST_CASE("policies are made by name, and a registered one runs like the built-in ones",
+          "[runner][policy]") {
+  CHECK(kHoverRegistered);
+  CHECK(policyNames() == std::vector<std::string>{"oracle", "script", "test_hover"});
+  PolicyOptions options;
+  options.model_path = "two-moves.safetensors";
+  auto policy = makePolicy("test_hover", options);
+  REQUIRE(policy);
+  CHECK(policy->name() == "test_hover");
+
+  Environment env(worlds::loadWorld(exampleWorld("demo")));
+  sim::EpisodeOverrides o;
+  o.start = {{0, -110, 10}, 90};
+  o.instruction = "climb twice";
+  const RunResult r = runEpisode(env, *policy, sim::resolveEpisode(std::nullopt, o));
+  CHECK(dynamic_cast<HoverPolicy&>(*policy).instruction == "climb twice");
+  CHECK(r.reason == sim::EndReason::Stop);
+  REQUIRE(r.steps.size() == 4);
+  CHECK(r.steps[2].position.z == Approx(16));
+
+  options.script = std::vector<sim::Action>{sim::Action::Stop};
+  CHECK(makePolicy("script", options)->name() == "script");
+  CHECK(makePolicy("oracle")->name() == "oracle");
+}
+
+TEST_CASE("an unknown policy, a script without actions, a second registration: one-line errors",
+          "[runner][policy]") {
+  CHECK_THROWS_WITH(makePolicy("fsd"),
+                    "unknown policy 'fsd' (valid: oracle, script, test_hover)");
+  CHECK_THROWS_WITH(makePolicy("script"), "policy 'script' needs a `script` of actions");
+  CHECK_THROWS_WITH(
+      registerPolicy("oracle",
+                     [](const PolicyOptions&) { return std::make_unique<OraclePolicy>(); }),
+      "policy 'oracle' is registered twice");
+}
+
+TEST_CASE("a run dump is refused over a folder of other files, with the one --force rule",
+          "[runner][recorder]") {
+  fsd::test::TempDir out("recorder");
+  { std::ofstream(out / "keep.txt") << "mine"; }
+  RecorderConfig config;
+  CHECK_THROWS_WITH(RunRecorder(out.str(), config),
+                    out.str() + ": already exists (use --force to replace it)");
+  config.force = true;
+  CHECK_THROWS_WITH(RunRecorder(out.str(), config),
+                    out.str() + ": expected a run dump (with trajectory.json) to replace, got a "
+                                "folder that is not one");
+  CHECK(std::filesystem::exists(out / "keep.txt"));
 }

@@ -2,6 +2,7 @@
 
 #include "agent/runtime/scenario.h"
 #include "core/error.h"
+#include "support/support.h"
 
 using namespace fsd::agent;
 
@@ -96,4 +97,49 @@ TEST_CASE("bad scenario files get one-line errors naming the field", "[scenario]
         "dir/s.json: /dump/video: expected true or false, got \"yes\"");
   CHECK(errorOf(R"({"schema": "fsdvln.world/1"})") ==
         "dir/s.json: /schema: expected \"fsdvln.scenario/1\", got \"fsdvln.world/1\"");
+}
+
+TEST_CASE("a scenario's camera takes the camera's own ranges: fov in (0, 180)",
+          "[scenario][errors]") {
+  const auto withCamera = [](const std::string& camera) {
+    return R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+        "start": {"position": [0, 0, 1]}, "script": [], "camera": )" + camera + "}";
+  };
+  // (1, 179) was the scenario's own range once; the camera's is the one range now.
+  CHECK(parseScenario(withCamera(R"({"fov_deg": 0.5})"), "s.json").camera.fov_deg == 0.5);
+  CHECK(parseScenario(withCamera(R"({"fov_deg": 179.5})"), "s.json").camera.fov_deg == 179.5);
+  CHECK(errorOf(withCamera(R"({"fov_deg": 180})")) ==
+        "dir/s.json: /camera/fov_deg: expected a number in (0, 180), got 180");
+  CHECK(errorOf(withCamera(R"({"fov_deg": 0})")) ==
+        "dir/s.json: /camera/fov_deg: expected a number in (0, 180), got 0");
+  CHECK(errorOf(withCamera(R"({"pitch_deg": 95.0})")) ==
+        "dir/s.json: /camera/pitch_deg: expected a number in [-90, 90], got 95.0");
+  // The first bad field is the one named.
+  CHECK(errorOf(withCamera(R"({"fov_deg": 200, "pitch_deg": "down"})")) ==
+        "dir/s.json: /camera/fov_deg: expected a number in (0, 180), got 200");
+}
+
+TEST_CASE("a scenario resolves to one episode: its own fields over the episode's",
+          "[scenario][episode]") {
+  const Scenario figure4 = loadScenario(fsd::test::sourcePath("scenarios/figure4.json"));
+  const fsd::sim::ResolvedEpisode e = resolveEpisode(figure4);
+  CHECK(e.episode.episode_id == "figure4");
+  CHECK(e.episode.world == "figure4_world.json");
+  CHECK(e.episode.world_path == fsd::test::sourcePath("scenarios/figure4_world.json"));
+  REQUIRE(e.goal());
+  CHECK(e.goal()->position.x == -88);
+  CHECK_FALSE(e.episode.clauses.empty());
+
+  const Scenario own = parseScenario(R"({"schema": "fsdvln.scenario/1",
+      "world": {"style": "village", "seed": 4}, "start": {"position": [1, 2, 30]},
+      "instruction": "up", "max_steps": 9, "script": ["ascend"]})",
+                                     "dir/s.json");
+  const fsd::sim::ResolvedEpisode g = resolveEpisode(own);
+  CHECK(g.episode.world == "generated:village:4");
+  CHECK(g.episode.world_path.empty());
+  CHECK(g.episode.episode_id.empty());
+  CHECK(g.episode.instruction == "up");
+  CHECK(g.episode.max_steps == 9);
+  CHECK(g.episode.start.position.z == 30);
+  CHECK_FALSE(g.goal());
 }
