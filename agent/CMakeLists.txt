@@ -1,4 +1,9 @@
-# agent/nn is its own target (Eigen only); everything else under agent/ is this library.
-fsd_add_module(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR} EXCLUDE "/agent/nn/"
-  PUBLIC_DEPS sim render instructions nn
-  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_imgcodecs opencv_videoio Threads::Threads)
+# agent/nn, agent/slow, agent/fast and agent/runtime are one target each (DESIGN.md); nn depends
+# on core and Eigen only.
+add_subdirectory(nn)
+foreach(_part slow fast)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_part}/CMakeLists.txt)
+    add_subdirectory(${_part})
+  endif()
+endforeach()
+add_subdirectory(runtime)

@@ -15,7 +15,7 @@ fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
 fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructions
   LIBS instructions nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
-fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent EXCLUDE "/agent/nn/"
+fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/runtime
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
 fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
   LIBS bench nlohmann_json::nlohmann_json)
