@@ -42,13 +42,16 @@ find_package(Threads REQUIRED)
 include(cmake/modules.cmake)
 
 # Dependency direction (DESIGN.md): core <- worlds <- sim <- instructions; worlds <- render;
-# core <- nn; {sim, render, instructions, nn} <- agent <- tools.
+# core <- nn; {sim, render, instructions, nn} <- slow, fast <- model <- agent <- tools.
 add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(sim)
 add_subdirectory(render)
 add_subdirectory(instructions)
 add_subdirectory(agent/nn)
+add_subdirectory(agent/slow)
+add_subdirectory(agent/fast)
+add_subdirectory(agent/model)
 add_subdirectory(agent)
 add_subdirectory(tools)
 

@@ -15,7 +15,11 @@ fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
 fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructions
   LIBS instructions nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
-fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent EXCLUDE "/agent/nn/"
+fsd_add_module_tests(NAME slow DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/slow LIBS slow)
+fsd_add_module_tests(NAME fast DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/fast LIBS fast)
+fsd_add_module_tests(NAME model DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/model LIBS model)
+fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent
+  EXCLUDE "/agent/(nn|slow|fast|model)/"
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
 # End-to-end tests of the command: they run the built `fsdvln` on the shipped data.
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY

@@ -1,0 +1,36 @@
+#include "agent/model/config.h"
+
+#include "agent/fast/config_json.h"
+#include "agent/slow/config_json.h"
+#include "core/files.h"
+#include "core/json_reader.h"
+
+namespace fsd::agent::model {
+
+Config parseConfig(const std::string& text, const std::string& label) {
+  const json::Json doc = json::parse(text, label);
+  json::ObjectReader r(label, doc, "");
+  const std::string schema = std::string("\"") + kConfigSchema + "\"";
+  const json::Json& s = r.require("schema", schema);
+  if (s != kConfigSchema) json::failValue(label, "/schema", schema, s);
+  Config c;
+  if (const json::Json* v = r.get("slow")) c.slow = slow::readConfig(label, *v, "/slow");
+  if (const json::Json* v = r.get("fast")) c.fast = fast::readConfig(label, *v, "/fast");
+  c.extras = r.finish();
+  return c;
+}
+
+Config loadConfig(const std::string& path) {
+  return parseConfig(readTextFile(path), path);
+}
+
+std::string configJson(const Config& c) {
+  json::Json doc = json::Json::object();
+  doc["schema"] = kConfigSchema;
+  doc["slow"] = slow::configJson(c.slow);
+  doc["fast"] = fast::configJson(c.fast);
+  json::putExtras(doc, c.extras);
+  return json::dumpReadable(doc);
+}
+
+}  // namespace fsd::agent::model

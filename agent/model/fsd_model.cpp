@@ -1,0 +1,156 @@
+#include "agent/model/fsd_model.h"
+
+#include <utility>
+
+#include "agent/nn/safetensors.h"
+#include "core/error.h"
+#include "core/json_reader.h"
+
+namespace fsd::agent::model {
+
+namespace {
+
+// The parts a model is counted by: name prefixes, in file order.
+struct Part {
+  const char* name;
+  std::vector<const char*> prefixes;
+};
+const std::vector<Part>& parts() {
+  static const std::vector<Part> p = {
+      {"slow.text", {"slow.tok_embed.", "slow.text_pos.", "slow.text_blocks.", "slow.text_norm."}},
+      {"slow.vision", {"slow.patch_embed.", "slow.image_pos."}},
+      {"slow.fusion", {"slow.queries", "slow.fusion_blocks.", "slow.out_norm."}},
+      {"fast.sed", {"fast.sed."}},
+      {"fast.aed", {"fast.aed."}},
+      {"fast.dit", {"fast.dit."}},
+      {"fast.add", {"fast.add."}},
+  };
+  return p;
+}
+
+std::string metadataLabel(const std::string& path, const std::string& key) {
+  return path + " (metadata \"" + key + "\")";
+}
+
+// nn's model-file errors (nn::ModelFileError, a std::runtime_error) as the project's error, so
+// that a bad model file is bad input like any other.
+template <class F>
+auto modelFileStep(F&& f) {
+  try {
+    return f();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw Error(e.what());
+  }
+}
+
+const std::string& requireKey(const std::map<std::string, std::string>& meta,
+                              const std::string& path, const std::string& key) {
+  const auto it = meta.find(key);
+  if (it == meta.end())
+    throw Error(path + ": __metadata__: expected a \"" + key + "\" entry, got none");
+  return it->second;
+}
+
+}  // namespace
+
+FsdModel::FsdModel(const Config& config, instructions::Tokenizer v)
+    : net(config, int(v.size())), vocab(std::move(v)), config_(config) {
+  normalization = fast::defaultNormalization();
+  provenance = "{}";
+}
+
+FsdModel FsdModel::initialized(const Config& config, instructions::Tokenizer vocab,
+                               std::uint64_t seed) {
+  FsdModel m(config, std::move(vocab));
+  nn::Rng rng(seed);
+  m.net.init(rng);
+  json::Json p = json::Json::object();
+  p["made_by"] = "init";
+  p["seed"] = seed;
+  m.provenance = p.dump();
+  return m;
+}
+
+void FsdModel::save(const std::string& path) const {
+  std::map<std::string, std::string> meta;
+  meta["fsdvln"] = kModelSchema;
+  meta["config"] = configJson(config_);
+  meta["normalization"] = fast::normalizationJson(normalization);
+  meta["vocab"] = vocab.toJson();
+  meta["provenance"] = provenance;
+  // params() lists pointers for training; saving only reads through them.
+  const nn::ParamList<float> params = const_cast<FsdNet<float>&>(net).params();
+  modelFileStep([&] { nn::saveModel(path, params, meta); });
+}
+
+FsdModel FsdModel::load(const std::string& path) {
+  const std::map<std::string, std::string> meta =
+      modelFileStep([&] { return nn::readSafetensors(path).metadata; });
+  const auto schema = meta.find("fsdvln");
+  if (schema == meta.end())
+    throw Error(path + ": __metadata__: expected \"fsdvln\": \"" + kModelSchema +
+                "\" (an agent model file), got no \"fsdvln\" entry");
+  if (schema->second != kModelSchema)
+    throw Error(path + ": __metadata__/fsdvln: expected \"" + kModelSchema + "\", got \"" +
+                printable(schema->second, 200) + "\"");
+  const Config config =
+      parseConfig(requireKey(meta, path, "config"), metadataLabel(path, "config"));
+  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(requireKey(meta, path, "vocab"),
+                                                                    metadataLabel(path, "vocab"));
+  fast::Normalization norm = fast::parseNormalization(requireKey(meta, path, "normalization"),
+                                                      metadataLabel(path, "normalization"));
+  const std::string& provenance = requireKey(meta, path, "provenance");
+  const std::string provenanceLabel = metadataLabel(path, "provenance");
+  if (!json::parse(provenance, provenanceLabel).is_object())
+    throw Error(provenanceLabel + ": expected a JSON object");
+  // The architecture comes from the file's own config; its tensors must fit it exactly.
+  FsdModel m(config, std::move(vocab));
+  m.normalization = std::move(norm);
+  m.provenance = provenance;
+  if (modelFileStep([&] { return nn::loadModel(path, m.net.params()); }) != meta)
+    throw Error(path + ": the file changed while it was being read");
+  return m;
+}
+
+std::vector<int> FsdModel::tokenize(const std::string& instruction) const {
+  std::vector<int> ids;
+  for (std::int32_t id : vocab.encode(instruction, true)) ids.push_back(int(id));
+  const std::size_t max = std::size_t(config_.slow.max_text_tokens);
+  if (ids.size() > max) {
+    ids.resize(max);
+    ids.back() = instructions::Tokenizer::kEos;
+  }
+  return ids;
+}
+
+void FsdModel::checkVocabulary(const instructions::Tokenizer& other, const std::string& modelLabel,
+                               const std::string& otherLabel) const {
+  const std::string head = modelLabel + ": vocabulary differs from " + otherLabel + "'s: ";
+  if (other.size() != vocab.size())
+    throw Error(head + std::to_string(vocab.size()) + " tokens in the model, " +
+                std::to_string(other.size()) + " in " + otherLabel);
+  for (std::size_t i = 0; i < vocab.size(); ++i) {
+    const auto id = std::int32_t(i);
+    if (vocab.token(id) != other.token(id))
+      throw Error(head + "token " + std::to_string(i) + " is \"" + printable(vocab.token(id), 80) +
+                  "\" in the model, \"" + printable(other.token(id), 80) + "\" in " + otherLabel);
+  }
+}
+
+std::vector<FsdModel::PartCount> FsdModel::parameterCounts() const {
+  std::vector<PartCount> out;
+  for (const Part& p : parts()) out.push_back({p.name, 0});
+  for (const auto& np : const_cast<FsdNet<float>&>(net).params())
+    for (std::size_t i = 0; i < parts().size(); ++i)
+      for (const char* prefix : parts()[i].prefixes)
+        if (np.name.rfind(prefix, 0) == 0) out[i].params += np.param->size();
+  return out;
+}
+
+std::int64_t FsdModel::parameterCount() const {
+  return nn::countParams(const_cast<FsdNet<float>&>(net).params());
+}
+
+}  // namespace fsd::agent::model
