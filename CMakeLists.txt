@@ -42,7 +42,8 @@ find_package(Threads REQUIRED)
 include(cmake/modules.cmake)
 
 # Dependency direction (DESIGN.md): core <- worlds <- sim <- instructions; worlds <- render;
-# core <- nn; {sim, render, instructions, nn} <- agent <- bench <- tools.
+# core <- nn; {sim, render, instructions, nn} <- slow, fast <- model <- agent/runtime (target agent)
+# <- bench <- tools.
 add_subdirectory(core)
 add_subdirectory(worlds)
 add_subdirectory(sim)
