@@ -12,11 +12,21 @@
 
 namespace fsd::bench {
 
-BenchParam param(const std::string& key, double value) { return {key, value}; }
-BenchParam param(const std::string& key, long long value) { return {key, value}; }
-BenchParam param(const std::string& key, int value) { return {key, static_cast<long long>(value)}; }
-BenchParam param(const std::string& key, const std::string& value) { return {key, value}; }
-BenchParam param(const std::string& key, const char* value) { return {key, std::string(value)}; }
+BenchParam param(const std::string& key, double value) {
+  return {key, value};
+}
+BenchParam param(const std::string& key, long long value) {
+  return {key, value};
+}
+BenchParam param(const std::string& key, int value) {
+  return {key, static_cast<long long>(value)};
+}
+BenchParam param(const std::string& key, const std::string& value) {
+  return {key, value};
+}
+BenchParam param(const std::string& key, const char* value) {
+  return {key, std::string(value)};
+}
 BenchParam param(const std::string& key, std::vector<long long> value) {
   return {key, std::move(value)};
 }

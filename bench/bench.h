@@ -22,15 +22,15 @@ struct BenchParam {
 };
 
 struct BenchResult {
-  std::string name;    // e.g. "worlds.generate_ms"
-  double value = 0;    // the median
-  std::string unit;    // "ms", "us", "frames/s", "GFLOP/s", ...
+  std::string name;  // e.g. "worlds.generate_ms"
+  double value = 0;  // the median
+  std::string unit;  // "ms", "us", "frames/s", "GFLOP/s", ...
   int repeats = 0;
   std::vector<BenchParam> params;
 };
 
 struct BenchOptions {
-  int repeats = 0;   // 0: each figure's own default
+  int repeats = 0;     // 0: each figure's own default
   bool quick = false;  // fewer repeats and smaller inputs, for smoke tests of the command
   std::vector<std::string> world_files;  // --world, for the suites that take it
   int repeatsOr(int fallback) const { return repeats > 0 ? repeats : (quick ? 3 : fallback); }

@@ -3,12 +3,13 @@
 // the matrix products); nn.dit_infer_ms is one fast-system inference call (K denoising passes
 // with the context's keys/values computed once), nn.dit_infer_cached_ms the same with the keys
 // and values kept from the previous call, nn.dit_infer_bf16_ms with bfloat16 weight products.
+#include "agent/nn/nn.h"
+
 #include <time.h>
 
 #include <Eigen/Core>
 #include <algorithm>
 
-#include "agent/nn/nn.h"
 #include "bench/suite.h"
 
 namespace fsd::bench {
@@ -44,11 +45,11 @@ double forwardFlops(const TrainShape& s, int freqDim) {
   for (int b = 0; b < s.blocks; ++b) {
     const bool cross = b % 2 == 0;
     const double keys = cross ? C : N, kvIn = cross ? s.contextDim : d;
-    f += B * d * 6 * d;                         // adaLN modulation
-    f += 2 * B * N * d * d;                     // q, o
-    f += 2 * B * keys * kvIn * d;               // k, v
-    f += 2 * B * N * keys * d;                  // scores and weighted values
-    f += 2 * B * N * d * s.mlpHidden;           // fc1, fc2
+    f += B * d * 6 * d;                // adaLN modulation
+    f += 2 * B * N * d * d;            // q, o
+    f += 2 * B * keys * kvIn * d;      // k, v
+    f += 2 * B * N * keys * d;         // scores and weighted values
+    f += 2 * B * N * d * s.mlpHidden;  // fc1, fc2
   }
   f += B * d * 2 * d + B * N * d * s.outDim;  // final layer
   return 2 * f;
@@ -90,7 +91,10 @@ BenchResult benchTrain(const BenchOptions& options) {
   const auto ms = timeRepeatsCpu(repeats, step, cpu);
   const double flops = 3 * forwardFlops(s, c.freqDim);
   const double gflops = flops / (median(ms) * 1e6);
-  return {"nn.train_gflops", gflops, "GFLOP/s", repeats,
+  return {"nn.train_gflops",
+          gflops,
+          "GFLOP/s",
+          repeats,
           {param("dim", s.dim), param("heads", s.heads), param("blocks", s.blocks),
            param("mlp_hidden", s.mlpHidden), param("batch", s.batch), param("tokens", s.tokens),
            param("context_tokens", s.contextTokens),
@@ -141,11 +145,16 @@ std::vector<BenchResult> benchInfer(const BenchOptions& options) {
       },
       fullCpu);
   const auto cached = timeRepeatsCpu(repeats, denoise, cachedCpu);
-  const std::vector<BenchParam> params = {
-      param("dim", dim), param("heads", heads), param("blocks", blocks),
-      param("mlp_hidden", hidden), param("attention", "cross,self alternating"),
-      param("tokens", "1 state + 1 action + 4 history"), param("context_tokens", contextTokens),
-      param("K", K), param("threads", 1), param("precision", "float32")};
+  const std::vector<BenchParam> params = {param("dim", dim),
+                                          param("heads", heads),
+                                          param("blocks", blocks),
+                                          param("mlp_hidden", hidden),
+                                          param("attention", "cross,self alternating"),
+                                          param("tokens", "1 state + 1 action + 4 history"),
+                                          param("context_tokens", contextTokens),
+                                          param("K", K),
+                                          param("threads", 1),
+                                          param("precision", "float32")};
   // The same call with bfloat16 weight products, and its error against the float outputs.
   nn::DiTInference::Config bc;
   bc.bf16 = true;

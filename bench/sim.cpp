@@ -115,8 +115,8 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
     const auto clearance_ms = timeRepeats(repeats, [&] {
       for (const auto& p : points) sink += simulator.clearance(p);
     });
-    results.push_back({"sim.clearance_us", median(clearance_ms) * 1000.0 / points.size(), "us",
-                       repeats, params});
+    results.push_back(
+        {"sim.clearance_us", median(clearance_ms) * 1000.0 / points.size(), "us", repeats, params});
 
     // Random flights from the free points: every step a swept move (or a turn) and a clearance.
     long long steps = 0;
@@ -132,8 +132,8 @@ std::vector<BenchResult> benchSim(const BenchOptions& options) {
         }
       }
     });
-    results.push_back({"sim.steps_per_s", steps / (median(steps_ms) / 1000.0), "steps/s", repeats,
-                       params});
+    results.push_back(
+        {"sim.steps_per_s", steps / (median(steps_ms) / 1000.0), "steps/s", repeats, params});
     (void)sink;
   }
   return results;

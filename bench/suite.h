@@ -16,9 +16,9 @@ namespace fsd::bench {
 using SuiteFn = std::vector<BenchResult> (*)(const BenchOptions& options);
 
 struct Suite {
-  int order = 0;          // sorts the suites in `fsdvln bench --help`
-  std::string name;       // the subcommand: `fsdvln bench NAME`
-  std::string help;       // its one-line help
+  int order = 0;     // sorts the suites in `fsdvln bench --help`
+  std::string name;  // the subcommand: `fsdvln bench NAME`
+  std::string help;  // its one-line help
   SuiteFn run = nullptr;
   bool takes_world_files = false;  // offers --world FILE (BenchOptions::world_files)
 };
@@ -35,6 +35,6 @@ const Suite* findSuite(const std::string& name);
 #define FSDVLN_BENCH_CONCAT_INNER(a, b) a##b
 #define FSDVLN_BENCH_CONCAT(a, b) FSDVLN_BENCH_CONCAT_INNER(a, b)
 // FSDVLN_BENCH_SUITE(order, name, help, run[, takes_world_files])
-#define FSDVLN_BENCH_SUITE(...)                                          \
+#define FSDVLN_BENCH_SUITE(...)                                        \
   static const bool FSDVLN_BENCH_CONCAT(fsdvlnBenchSuite_, __LINE__) = \
       ::fsd::bench::registerSuite(::fsd::bench::Suite{__VA_ARGS__})

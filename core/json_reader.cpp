@@ -49,13 +49,9 @@ class ParseGuard {
         }
         break;
       }
-      case E::value:
-        enterChild();
-        break;
+      case E::value: enterChild(); break;
       case E::object_end:
-      case E::array_end:
-        stack_.pop_back();
-        break;
+      case E::array_end: stack_.pop_back(); break;
     }
     return true;
   }
@@ -102,8 +98,8 @@ Json parse(const std::string& text, const std::string& label) {
     std::string token = q0 != std::string::npos && q1 > q0 ? what.substr(q0 + 1, q1 - q0 - 1) : "";
     const auto at = token.empty() ? std::string::npos : text.find(token);
     throw Error(label + ":" + lineColumn(text, at == std::string::npos ? 0 : at) +
-                ": expected a finite number, got " + (token.empty() ? "an overflowing number" : token) +
-                " (too large to represent)");
+                ": expected a finite number, got " +
+                (token.empty() ? "an overflowing number" : token) + " (too large to represent)");
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte counts from 1 and points at the last byte read.
     const std::size_t end = std::min<std::size_t>(e.byte == 0 ? 0 : e.byte - 1, text.size());
@@ -167,7 +163,9 @@ ObjectReader::ObjectReader(std::string source, const Json& value, std::string po
   if (!value_.is_object()) failValue(source_, pointer_, "an object", value_);
 }
 
-bool ObjectReader::has(const std::string& key) const { return value_.contains(key); }
+bool ObjectReader::has(const std::string& key) const {
+  return value_.contains(key);
+}
 
 const Json* ObjectReader::get(const std::string& key) {
   const auto it = value_.find(key);
@@ -210,8 +208,8 @@ std::optional<double> ObjectReader::optionalNumber(const std::string& key) {
 }
 
 double ObjectReader::positive(const std::string& key) {
-  const double d = finiteNumber(source_, pointerOf(key), require(key, "a positive number"),
-                                "a positive number");
+  const double d =
+      finiteNumber(source_, pointerOf(key), require(key, "a positive number"), "a positive number");
   if (!(d > 0)) failAt(key, "a positive number");
   return d;
 }
@@ -222,7 +220,8 @@ long long checkedInteger(const std::string& source, const std::string& ptr, cons
   const std::string expected =
       "an integer from " + std::to_string(min) + " to " + std::to_string(max);
   if (v.is_number_integer()) {
-    if (v.is_number_unsigned() && v.get<unsigned long long>() > static_cast<unsigned long long>(max)) {
+    if (v.is_number_unsigned() &&
+        v.get<unsigned long long>() > static_cast<unsigned long long>(max)) {
       failValue(source, ptr, expected, v);
     }
     const long long i = v.get<long long>();

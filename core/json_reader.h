@@ -6,12 +6,11 @@
 #pragma once
 
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/error.h"
 #include "core/extras.h"
@@ -53,16 +52,16 @@ class ObjectReader {
   // The field, marked as consumed; fails naming `expected` when absent.
   const Json& require(const std::string& key, const std::string& expected);
 
-  double number(const std::string& key);                          // required, finite
-  std::optional<double> optionalNumber(const std::string& key);  // finite when present
-  double positive(const std::string& key);                        // required, > 0
+  double number(const std::string& key);                                    // required, finite
+  std::optional<double> optionalNumber(const std::string& key);             // finite when present
+  double positive(const std::string& key);                                  // required, > 0
   long long integer(const std::string& key, long long min, long long max);  // required
   std::optional<long long> optionalInteger(const std::string& key, long long min, long long max);
-  std::string string(const std::string& key);                     // required, non-empty
+  std::string string(const std::string& key);  // required, non-empty
   std::optional<std::string> optionalString(const std::string& key);
   std::vector<double> numbers(const std::string& key, std::size_t count);  // required array
   std::optional<std::vector<double>> optionalNumbers(const std::string& key, std::size_t count);
-  std::vector<std::string> strings(const std::string& key);       // optional, default empty
+  std::vector<std::string> strings(const std::string& key);  // optional, default empty
 
   // A word of a fixed table: parse returns false for an unknown word; `words` lists the table.
   template <typename E>

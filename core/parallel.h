@@ -9,8 +9,8 @@ namespace fsd {
 using ProgressFn = std::function<void(long long done, long long total)>;
 
 struct ParallelOptions {
-  int threads = 1;               // at least one is used
-  ProgressFn progress;           // called from the calling thread, about 4 times a second
+  int threads = 1;      // at least one is used
+  ProgressFn progress;  // called from the calling thread, about 4 times a second
   int progress_interval_ms = 250;
 };
 

@@ -1,9 +1,9 @@
 #include "core/staging.h"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <system_error>
-
-#include <unistd.h>
 
 #include "core/error.h"
 
@@ -34,12 +34,14 @@ StagingFolder::StagingFolder(std::string path, std::string noun, std::string mar
   if (!fs::is_directory(parent, ec)) {
     throw Error(path_ + ": cannot write: folder " + parent.string() + " does not exist");
   }
-  const std::string name = target.filename().empty() ? std::string("out") : target.filename().string();
+  const std::string name =
+      target.filename().empty() ? std::string("out") : target.filename().string();
   // The pid keeps two processes writing the same target from sharing a staging folder.
   staging_ = (parent / ("." + name + ".partial-" + std::to_string(getpid()))).string();
   fs::remove_all(staging_, ec);
   if (!fs::create_directory(staging_, ec)) {
-    throw Error(path_ + ": cannot write: " + (ec ? ec.message() : std::string("cannot create ") + staging_));
+    throw Error(path_ + ": cannot write: " +
+                (ec ? ec.message() : std::string("cannot create ") + staging_));
   }
 }
 

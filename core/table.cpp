@@ -50,9 +50,12 @@ namespace {
 std::string markdownCell(const std::string& s) {
   std::string out;
   for (char ch : s) {
-    if (ch == '|') out += "\\|";
-    else if (ch == '\n') out += ' ';
-    else out += ch;
+    if (ch == '|')
+      out += "\\|";
+    else if (ch == '\n')
+      out += ' ';
+    else
+      out += ch;
   }
   return out;
 }
@@ -83,7 +86,8 @@ std::string Table::markdown() const {
 
 std::string Table::csv() const {
   std::string out;
-  for (std::size_t c = 0; c < columns_.size(); ++c) out += (c ? "," : "") + csvField(columns_[c].header);
+  for (std::size_t c = 0; c < columns_.size(); ++c)
+    out += (c ? "," : "") + csvField(columns_[c].header);
   out += "\n";
   for (const auto& row : rows_) {
     for (std::size_t c = 0; c < row.size(); ++c) out += (c ? "," : "") + csvField(row[c]);

@@ -30,7 +30,7 @@ struct DatasetConfig {
   double val_seen_fraction = 0.1;
   double val_unseen_fraction = 0.1;
   int threads = 2;
-  bool force = false;               // replace an existing output folder
+  bool force = false;  // replace an existing output folder
   std::string out;
   EpisodeConfig episode;
   sim::Simulator::Config simulator;
@@ -81,7 +81,7 @@ struct DatasetStatistics {
   double within_50_150 = 0, within_20_50 = 0, with_turn = 0;  // fractions
   std::size_t vocab_size = 0;
   long long train_tokens = 0;
-  double val_oov_rate = 0;      // tokens of val splits that encode as <unk>
+  double val_oov_rate = 0;           // tokens of val splits that encode as <unk>
   double distinct_instructions = 0;  // fraction of unique texts
   std::vector<std::pair<std::string, long long>> action_totals;
 };

@@ -9,9 +9,9 @@
 #include <optional>
 #include <set>
 
+#include "core/error.h"
 #include "instructions/dataset.h"
 #include "instructions/tokenizer.h"
-#include "core/error.h"
 
 namespace fsd::instructions {
 
@@ -21,12 +21,16 @@ namespace {
 
 void addTo(Histogram& h, double value) {
   const double x = (value - h.first_bin) / h.bin_width;
-  const long long bin = std::max(0LL, static_cast<long long>(h.right_closed ? std::ceil(x - 1e-9) - 1 : std::floor(x)));
-  if (static_cast<std::size_t>(bin) >= h.counts.size()) h.counts.resize(static_cast<std::size_t>(bin) + 1, 0);
+  const long long bin = std::max(
+      0LL, static_cast<long long>(h.right_closed ? std::ceil(x - 1e-9) - 1 : std::floor(x)));
+  if (static_cast<std::size_t>(bin) >= h.counts.size())
+    h.counts.resize(static_cast<std::size_t>(bin) + 1, 0);
   ++h.counts[static_cast<std::size_t>(bin)];
 }
 
-bool isWord(const std::string& t) { return !(t.size() == 1 && std::ispunct(static_cast<unsigned char>(t[0]))); }
+bool isWord(const std::string& t) {
+  return !(t.size() == 1 && std::ispunct(static_cast<unsigned char>(t[0])));
+}
 
 std::string histogramText(const char* title, const Histogram& h, const char* unit) {
   std::string s = std::string(title) + "\n";
@@ -35,9 +39,10 @@ std::string histogramText(const char* title, const Histogram& h, const char* uni
   char line[160];
   for (std::size_t i = 0; i < h.counts.size(); ++i) {
     const double lo = h.first_bin + h.bin_width * static_cast<double>(i);
-    const int bar = static_cast<int>(std::lround(40.0 * static_cast<double>(h.counts[i]) / static_cast<double>(peak)));
-    std::snprintf(line, sizeof line, "  %5g-%-5g %-3s %8lld %s\n", lo, lo + h.bin_width, unit, h.counts[i],
-                  std::string(static_cast<std::size_t>(bar), '#').c_str());
+    const int bar = static_cast<int>(
+        std::lround(40.0 * static_cast<double>(h.counts[i]) / static_cast<double>(peak)));
+    std::snprintf(line, sizeof line, "  %5g-%-5g %-3s %8lld %s\n", lo, lo + h.bin_width, unit,
+                  h.counts[i], std::string(static_cast<std::size_t>(bar), '#').c_str());
     s += line;
   }
   return s;
@@ -48,7 +53,8 @@ std::string histogramText(const char* title, const Histogram& h, const char* uni
 DatasetStatistics datasetStatistics(const std::string& dir) {
   const fs::path root(dir);
   std::error_code ec;
-  if (!fs::is_directory(root, ec)) throw Error(dir + ": expected a data set folder, got no such folder");
+  if (!fs::is_directory(root, ec))
+    throw Error(dir + ": expected a data set folder, got no such folder");
   DatasetStatistics s;
   s.path_length_m.bin_width = 10;
   s.path_length_m.right_closed = true;
@@ -86,12 +92,13 @@ DatasetStatistics datasetStatistics(const std::string& dir) {
       in_actions += actions >= 20 && actions <= 50;
       bool turn = false;
       for (sim::Action a : e.reference_actions) {
-        ++totals[sim::actionName(a)];
+        ++totals[sim::toString(a)];
         turn |= a == sim::Action::TurnLeft || a == sim::Action::TurnRight;
       }
       turned += turn;
       texts.insert(e.instruction);
-      if (vocab && std::string(split) == "train") s.train_tokens += static_cast<long long>(words.size());
+      if (vocab && std::string(split) == "train")
+        s.train_tokens += static_cast<long long>(words.size());
       if (vocab && std::string(split) != "train") {
         for (const std::string& w : words) {
           ++val_tokens;
@@ -100,7 +107,8 @@ DatasetStatistics datasetStatistics(const std::string& dir) {
       }
     }
   }
-  if (!any) throw Error(dir + ": expected train.jsonl, val_seen.jsonl or val_unseen.jsonl, found none");
+  if (!any)
+    throw Error(dir + ": expected train.jsonl, val_seen.jsonl or val_unseen.jsonl, found none");
   if (s.episodes > 0) {
     const double n = static_cast<double>(s.episodes);
     s.mean_length_m = sum_len / n;
@@ -113,7 +121,8 @@ DatasetStatistics datasetStatistics(const std::string& dir) {
   }
   if (vocab) s.vocab_size = vocab->size();
   s.val_oov_rate = val_tokens ? static_cast<double>(val_unk) / static_cast<double>(val_tokens) : 0;
-  for (sim::Action a : sim::kAllActions) s.action_totals.push_back({sim::actionName(a), totals[sim::actionName(a)]});
+  for (sim::Action a : sim::kAllActions)
+    s.action_totals.push_back({sim::toString(a), totals[sim::toString(a)]});
   return s;
 }
 
@@ -123,7 +132,8 @@ std::string statisticsText(const DatasetStatistics& s) {
   std::snprintf(line, sizeof line, "episodes: %lld (", s.episodes);
   out += line;
   for (std::size_t i = 0; i < s.split_counts.size(); ++i) {
-    std::snprintf(line, sizeof line, "%s%s %lld", i ? ", " : "", s.split_counts[i].first.c_str(), s.split_counts[i].second);
+    std::snprintf(line, sizeof line, "%s%s %lld", i ? ", " : "", s.split_counts[i].first.c_str(),
+                  s.split_counts[i].second);
     out += line;
   }
   out += ")\n";
@@ -133,8 +143,9 @@ std::string statisticsText(const DatasetStatistics& s) {
                 "episodes with a turn: %.1f %%\n"
                 "instruction length: mean %.1f words; distinct instructions %.1f %%\n"
                 "vocabulary: %zu tokens (train: %lld tokens); val <unk> rate %.3f %%\n",
-                s.mean_length_m, 100 * s.within_50_150, s.mean_actions, 100 * s.within_20_50, 100 * s.with_turn,
-                s.mean_words, 100 * s.distinct_instructions, s.vocab_size, s.train_tokens, 100 * s.val_oov_rate);
+                s.mean_length_m, 100 * s.within_50_150, s.mean_actions, 100 * s.within_20_50,
+                100 * s.with_turn, s.mean_words, 100 * s.distinct_instructions, s.vocab_size,
+                s.train_tokens, 100 * s.val_oov_rate);
   out += line;
   out += "action totals:";
   for (const auto& [name, count] : s.action_totals) {

@@ -89,7 +89,7 @@ Outcome replay(sim::Simulator& simulator, const sim::Episode& e) {
   const double ne = norm(last.position - e.goal.position);
   o.success = last.reason == sim::EndReason::Stop && !o.collided && ne <= e.goal.radius_m;
   if (!o.success && o.failure.empty()) {
-    const char* why = sim::endReasonName(last.reason);
+    const char* why = sim::toString(last.reason);
     char buf[160];
     std::snprintf(buf, sizeof buf, "ended by %s %.2f m from the goal (radius %.1f m)",
                   why ? why : "nothing", ne, e.goal.radius_m);

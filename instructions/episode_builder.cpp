@@ -14,7 +14,8 @@ namespace {
 
 double pathLength(const std::vector<sim::FilePose>& poses) {
   double l = 0;
-  for (std::size_t i = 1; i < poses.size(); ++i) l += norm(poses[i].position - poses[i - 1].position);
+  for (std::size_t i = 1; i < poses.size(); ++i)
+    l += norm(poses[i].position - poses[i - 1].position);
   return l;
 }
 
@@ -27,11 +28,14 @@ bool hasTurn(const std::vector<Action>& actions) {
 
 // A lattice altitude: 1 m (on the ground) plus whole 3 m climbs, so every start shares one set of
 // levels and goals are reachable exactly.
-double levelAltitude(int k) { return 1.0 + 3.0 * k; }
+double levelAltitude(int k) {
+  return 1.0 + 3.0 * k;
+}
 
 }  // namespace
 
-std::optional<std::vector<sim::FilePose>> replayActions(sim::Simulator& sim, const sim::FilePose& start,
+std::optional<std::vector<sim::FilePose>> replayActions(sim::Simulator& sim,
+                                                        const sim::FilePose& start,
                                                         const std::vector<Action>& actions) {
   const int limit = static_cast<int>(actions.size()) + 1;
   const sim::StepRecord* r = &sim.reset(start, std::nullopt, limit);
@@ -64,17 +68,20 @@ std::optional<sim::Episode> EpisodeBuilder::build(std::uint64_t seed, BuildCount
   const PlannerConfig& pc = planner_.config();
   const int lo_level = static_cast<int>(std::ceil((pc.min_altitude_m - 1.0) / 3.0 - 1e-9));
   const int hi_level = static_cast<int>(std::floor((pc.max_altitude_m - 1.0) / 3.0 + 1e-9));
-  if (lo_level > hi_level || (landmark_targets_.empty() && other_targets_.empty())) return std::nullopt;
+  if (lo_level > hi_level || (landmark_targets_.empty() && other_targets_.empty()))
+    return std::nullopt;
 
   for (int attempt = 0; attempt < config_.attempts; ++attempt) {
     ++c.attempts;
     // Target and goal beside it, visible from the goal, its description unique around it.
-    const bool from_landmarks = !landmark_targets_.empty() &&
-                                (other_targets_.empty() || rng.chance(config_.landmark_target_fraction));
+    const bool from_landmarks =
+        !landmark_targets_.empty() &&
+        (other_targets_.empty() || rng.chance(config_.landmark_target_fraction));
     const int target = rng.pick(from_landmarks ? landmark_targets_ : other_targets_);
     const auto& tb = world.buildings[static_cast<std::size_t>(target)];
     const double reach = 0.5 * std::hypot(tb.size.x, tb.size.y);
-    const int top_level = std::max(lo_level, std::min(hi_level, static_cast<int>((0.8 * tb.height - 1) / 3)));
+    const int top_level =
+        std::max(lo_level, std::min(hi_level, static_cast<int>((0.8 * tb.height - 1) / 3)));
     Vec3 goal;
     bool goal_ok = false;
     for (int g = 0; g < 8 && !goal_ok; ++g) {
@@ -102,7 +109,8 @@ std::optional<sim::Episode> EpisodeBuilder::build(std::uint64_t seed, BuildCount
     for (int s = 0; s < 30 && !start_ok; ++s) {
       worlds::Vec2 xy, along{1, 0};
       if (!world.streets.empty()) {
-        const auto& st = world.streets[static_cast<std::size_t>(rng.integer(0, static_cast<int>(world.streets.size()) - 1))];
+        const auto& st = world.streets[static_cast<std::size_t>(
+            rng.integer(0, static_cast<int>(world.streets.size()) - 1))];
         const double t = rng.uniform();
         const worlds::Vec2 d = st.to - st.from;
         const double len = norm(d);
@@ -111,7 +119,8 @@ std::optional<sim::Episode> EpisodeBuilder::build(std::uint64_t seed, BuildCount
         const double lateral = rng.uniform(-0.25, 0.25) * st.width;
         xy = st.from + t * d + lateral * worlds::Vec2{-along.y, along.x};
       } else {
-        xy = {rng.uniform(world.bounds.min.x, world.bounds.max.x), rng.uniform(world.bounds.min.y, world.bounds.max.y)};
+        xy = {rng.uniform(world.bounds.min.x, world.bounds.max.x),
+              rng.uniform(world.bounds.min.y, world.bounds.max.y)};
         const double a = rng.uniform(0, 2 * worlds::kPi);
         along = {std::cos(a), std::sin(a)};
       }
@@ -122,7 +131,8 @@ std::optional<sim::Episode> EpisodeBuilder::build(std::uint64_t seed, BuildCount
                                 : rng.integer(0, 11);
       start = {xy.x, xy.y, ground ? config_.ground_altitude_m : cruise_z};
       if (ground) {
-        // The column up to the cruise altitude must be clear: the climb is the reference's first leg.
+        // The column up to the cruise altitude must be clear: the climb is the reference's first
+        // leg.
         Vec3 p = start;
         start_ok = sim_.inBounds(p) && sim_.clearance(p) >= pc.clearance_margin_m &&
                    !sim_.collisionWorld().overlap(p);

@@ -17,14 +17,14 @@ namespace fsd::instructions {
 struct EpisodeConfig {
   PlannerConfig planner;
   LandmarkConfig landmarks;
-  double min_path_m = 50, max_path_m = 150;           // the reference's length (the paper's range)
+  double min_path_m = 50, max_path_m = 150;  // the reference's length (the paper's range)
   double min_start_goal_m = 40, max_start_goal_m = 115;  // straight xy distance tried
-  int min_actions = 18;                 // merged actions, stop included (the paper: 20-50)
-  double ground_start_fraction = 0.4;   // starts on the ground that climb first
-  double ground_altitude_m = 1;         // the UAV's centre when it sits on the ground
+  int min_actions = 18;                  // merged actions, stop included (the paper: 20-50)
+  double ground_start_fraction = 0.4;    // starts on the ground that climb first
+  double ground_altitude_m = 1;          // the UAV's centre when it sits on the ground
   double straight_keep_fraction = 0.25;  // a turn-free reference is kept this often, else redrawn
   double goal_min_gap_m = 4, goal_max_gap_m = 20;  // goal distance from the target's surface
-  double landmark_target_fraction = 0.6;  // targets drawn from landmark-tagged buildings
+  double landmark_target_fraction = 0.6;           // targets drawn from landmark-tagged buildings
   double goal_radius_m = sim::kDefaultGoalRadius;
   int max_steps = sim::kDefaultMaxSteps;
   int attempts = 40;  // draws of target, goal and start before an episode is given up
@@ -32,8 +32,8 @@ struct EpisodeConfig {
 
 // Why attempts failed, for the build's summary.
 struct BuildCounters {
-  long long attempts = 0, no_goal = 0, no_start = 0, no_path = 0, bad_length = 0,
-            straight = 0, replay = 0, expanded = 0;
+  long long attempts = 0, no_goal = 0, no_start = 0, no_path = 0, bad_length = 0, straight = 0,
+            replay = 0, expanded = 0;
 };
 
 class EpisodeBuilder {
@@ -57,7 +57,8 @@ class EpisodeBuilder {
 
 // The reference poses an action list reaches from `start` through Simulator::step (start first,
 // then one per action other than stop); nullopt if a step collides or leaves the bounds.
-std::optional<std::vector<sim::FilePose>> replayActions(sim::Simulator& sim, const sim::FilePose& start,
+std::optional<std::vector<sim::FilePose>> replayActions(sim::Simulator& sim,
+                                                        const sim::FilePose& start,
                                                         const std::vector<sim::Action>& actions);
 
 }  // namespace fsd::instructions

@@ -3,10 +3,10 @@
 // simulator directly, never agent/. This umbrella header includes the module's public headers.
 #pragma once
 
+#include "core/random.h"
 #include "instructions/dataset.h"
 #include "instructions/episode_builder.h"
 #include "instructions/landmarks.h"
 #include "instructions/planner.h"
-#include "core/random.h"
 #include "instructions/tokenizer.h"
 #include "instructions/writer.h"

@@ -12,13 +12,18 @@ using worlds::Vec3;
 
 namespace {
 
-double xyDistance(Vec3 a, Vec3 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+double xyDistance(Vec3 a, Vec3 b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
-bool contains(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+bool contains(const std::vector<int>& v, int x) {
+  return std::find(v.begin(), v.end(), x) != v.end();
+}
 
 }  // namespace
 
-Landmarks::Landmarks(const sim::Simulator& sim, LandmarkConfig config) : sim_(sim), config_(config) {
+Landmarks::Landmarks(const sim::Simulator& sim, LandmarkConfig config)
+    : sim_(sim), config_(config) {
   const auto& buildings = sim.world().buildings;
   descriptions_.reserve(buildings.size());
   primitives_.resize(buildings.size());
@@ -55,7 +60,8 @@ bool Landmarks::visible(Vec3 eye, int building) const {
     if (len < 1e-6) return true;
     double t_hit = std::numeric_limits<double>::infinity();
     for (int i : primitives_[static_cast<std::size_t>(building)]) {
-      if (auto t = worlds::intersectRay(sim_.primitives()[static_cast<std::size_t>(i)], eye, dir, 1.0)) {
+      if (auto t =
+              worlds::intersectRay(sim_.primitives()[static_cast<std::size_t>(i)], eye, dir, 1.0)) {
         t_hit = std::min(t_hit, *t);
       }
     }
@@ -138,7 +144,8 @@ std::optional<LandmarkMention> Landmarks::forTurn(Vec3 at, double yaw_deg, Vec3 
   for (std::size_t j = 0; j < buildings.size(); ++j) {
     const int bj = static_cast<int>(j);
     if (bj == best || descriptions_[j] != m.phrase || contains(exclude, bj)) continue;
-    if (xyDistance(anchors_[j], anchors_[static_cast<std::size_t>(best)]) > config_.twin_distance_m) continue;
+    if (xyDistance(anchors_[j], anchors_[static_cast<std::size_t>(best)]) > config_.twin_distance_m)
+      continue;
     if (!visible(at, bj) && !visible(run_start, bj)) continue;
     const auto& b = buildings[static_cast<std::size_t>(best)];
     if (along(bj) > 0 && along(bj) < along(best) - 8) {

@@ -15,18 +15,18 @@ namespace fsd::instructions {
 enum class Placement { Ahead, Left, Right, Behind };
 
 struct LandmarkConfig {
-  double turn_radius_m = 40;      // a landmark for a turn stands this close to the turn point
-  double pass_lateral_m = 30;     // a landmark passed on a straight run stands this close to it
-  double twin_distance_m = 45;    // two buildings of one description this close read as "the two"
-  double unique_radius_m = 150;   // the target's description is unique within this of the goal
+  double turn_radius_m = 40;     // a landmark for a turn stands this close to the turn point
+  double pass_lateral_m = 30;    // a landmark passed on a straight run stands this close to it
+  double twin_distance_m = 45;   // two buildings of one description this close read as "the two"
+  double unique_radius_m = 150;  // the target's description is unique within this of the goal
   double ahead_half_angle_deg = 35;
 };
 
 struct LandmarkMention {
-  int building = -1;      // index into World::buildings
-  std::string phrase;     // "the red cylindrical tower", "the two grey buildings with ..."
+  int building = -1;   // index into World::buildings
+  std::string phrase;  // "the red cylindrical tower", "the two grey buildings with ..."
   Placement placement = Placement::Ahead;
-  bool plural = false;    // "the two ..." (the UAV reaches a pair)
+  bool plural = false;  // "the two ..." (the UAV reaches a pair)
 };
 
 class Landmarks {

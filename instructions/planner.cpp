@@ -59,7 +59,9 @@ int headingSteps(int a, int b) {
 
 }  // namespace
 
-double headingYawDeg(int heading) { return worlds::wrapDeg(30.0 * (((heading % 12) + 12) % 12)); }
+double headingYawDeg(int heading) {
+  return worlds::wrapDeg(30.0 * (((heading % 12) + 12) % 12));
+}
 
 int headingOf(double yaw_deg) {
   const long k = std::lround(worlds::wrapDeg(yaw_deg) / 30.0);
@@ -73,7 +75,8 @@ PlanPose applyAction(const PlanPose& p, Action a) {
   if (e.yaw_deg < 0) q.heading = (p.heading + 11) % 12;
   if (e.forward_m != 0 || e.up_m != 0) {
     const auto& t = table();
-    q.position = p.position + Vec3{e.forward_m * t.c[p.heading], e.forward_m * t.s[p.heading], e.up_m};
+    q.position =
+        p.position + Vec3{e.forward_m * t.c[p.heading], e.forward_m * t.s[p.heading], e.up_m};
   }
   return q;
 }
@@ -112,7 +115,8 @@ std::optional<PlanResult> Planner::plan(const PlanPose& start, Vec3 goal) const 
   nodes.reserve(4096);
   std::unordered_map<std::uint64_t, int> best;  // state key -> node index with the lowest g
   best.reserve(8192);
-  using Entry = std::pair<double, int>;  // f, node; ties by node index keep the search deterministic
+  using Entry =
+      std::pair<double, int>;  // f, node; ties by node index keep the search deterministic
   auto cmp = [](const Entry& a, const Entry& b) {
     return a.first != b.first ? a.first > b.first : a.second > b.second;
   };
@@ -158,10 +162,14 @@ std::optional<PlanResult> Planner::plan(const PlanPose& start, Vec3 goal) const 
       const std::uint64_t k = keyOf(next);
       if (closed.count(k)) continue;
       double cost = 0;
-      if (a == Action::Forward3) cost = 3;
-      else if (a == cur.action) cost = config_.turn_step_cost;
-      else if (a == Action::TurnLeft || a == Action::TurnRight) cost = config_.turn_start_cost;
-      else cost = config_.vertical_cost;
+      if (a == Action::Forward3)
+        cost = 3;
+      else if (a == cur.action)
+        cost = config_.turn_step_cost;
+      else if (a == Action::TurnLeft || a == Action::TurnRight)
+        cost = config_.turn_start_cost;
+      else
+        cost = config_.vertical_cost;
       const double g = cur.g + cost;
       const auto it = best.find(k);
       if (it != best.end() && nodes[static_cast<std::size_t>(it->second)].g <= g) continue;

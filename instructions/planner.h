@@ -13,7 +13,7 @@
 namespace fsd::instructions {
 
 struct PlannerConfig {
-  double min_altitude_m = 10;   // the band the path cruises in (the paper flies low)
+  double min_altitude_m = 10;  // the band the path cruises in (the paper flies low)
   double max_altitude_m = 40;
   double clearance_margin_m = 3;  // least distance from the UAV centre to a building at a waypoint
   double goal_tolerance_m = 3;    // xy distance at which the goal counts as reached (one move)
@@ -23,7 +23,7 @@ struct PlannerConfig {
   // few clear turns (a person says "turn left", not "veer, veer, veer") rather than zigzags.
   double turn_start_cost = 15;
   double turn_step_cost = 2;
-  double vertical_cost = 4.5;     // per 3 m climb or descent, so altitude changes stay rare
+  double vertical_cost = 4.5;  // per 3 m climb or descent, so altitude changes stay rare
 };
 
 struct PlanPose {

@@ -4,13 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "instructions/dataset.h"
 #include "core/error.h"
 #include "core/files.h"
+#include "instructions/dataset.h"
 
 namespace fsd::instructions {
 
@@ -26,8 +25,8 @@ void text(cv::Mat& img, const std::string& s, cv::Point at, double scale, bool c
   cv::putText(img, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
 }
 
-void panel(cv::Mat& img, int x0, const Histogram& h, const std::string& title, const std::string& xlabel,
-           cv::Scalar colour) {
+void panel(cv::Mat& img, int x0, const Histogram& h, const std::string& title,
+           const std::string& xlabel, cv::Scalar colour) {
   const int plotW = kPanelW - kLeft - kRight, plotH = kPanelH - kTop - kBottom;
   const cv::Point origin(x0 + kLeft, kTop + plotH);
   long long peak = 1;
@@ -35,7 +34,10 @@ void panel(cv::Mat& img, int x0, const Histogram& h, const std::string& title, c
   // A round top for the y axis: 1, 2 or 5 times a power of ten.
   const double raw = static_cast<double>(peak) / 4;
   const double p10 = std::pow(10.0, std::floor(std::log10(std::max(1.0, raw))));
-  const double step = raw <= p10 ? p10 : raw <= 2 * p10 ? 2 * p10 : raw <= 5 * p10 ? 5 * p10 : 10 * p10;
+  const double step = raw <= p10       ? p10
+                      : raw <= 2 * p10 ? 2 * p10
+                      : raw <= 5 * p10 ? 5 * p10
+                                       : 10 * p10;
   const double top = step * std::ceil(static_cast<double>(peak) / step);
   const std::size_t bins = std::max<std::size_t>(1, h.counts.size());
   const double bw = static_cast<double>(plotW) / static_cast<double>(bins);
@@ -43,7 +45,9 @@ void panel(cv::Mat& img, int x0, const Histogram& h, const std::string& title, c
     const int bh = static_cast<int>(std::lround(plotH * static_cast<double>(h.counts[i]) / top));
     const int bx0 = origin.x + static_cast<int>(std::lround(bw * static_cast<double>(i))) + 1;
     const int bx1 = origin.x + static_cast<int>(std::lround(bw * static_cast<double>(i + 1))) - 1;
-    if (bh > 0) cv::rectangle(img, cv::Point(bx0, origin.y - bh), cv::Point(bx1, origin.y), colour, cv::FILLED);
+    if (bh > 0)
+      cv::rectangle(img, cv::Point(bx0, origin.y - bh), cv::Point(bx1, origin.y), colour,
+                    cv::FILLED);
   }
   cv::line(img, origin, cv::Point(origin.x + plotW, origin.y), cv::Scalar(0, 0, 0), 1);
   cv::line(img, origin, cv::Point(origin.x, kTop), cv::Scalar(0, 0, 0), 1);
@@ -71,8 +75,10 @@ void writeStatisticsPng(const DatasetStatistics& s, const std::string& path) {
   cv::Mat img(kPanelH, 3 * kPanelW, CV_8UC3, cv::Scalar(255, 255, 255));
   // BGR, as imwrite expects.
   panel(img, 0, s.path_length_m, "(a) trajectory length", "length (m)", cv::Scalar(180, 119, 31));
-  panel(img, kPanelW, s.action_count, "(b) actions per episode (merged)", "actions", cv::Scalar(14, 127, 255));
-  panel(img, 2 * kPanelW, s.instruction_words, "(c) instruction length", "words", cv::Scalar(44, 160, 44));
+  panel(img, kPanelW, s.action_count, "(b) actions per episode (merged)", "actions",
+        cv::Scalar(14, 127, 255));
+  panel(img, 2 * kPanelW, s.instruction_words, "(c) instruction length", "words",
+        cv::Scalar(44, 160, 44));
   std::vector<unsigned char> bytes;
   if (!cv::imencode(".png", img, bytes)) throw Error(path + ": cannot encode the PNG");
   writeFileAtomic(path, std::string(bytes.begin(), bytes.end()));

@@ -10,9 +10,15 @@
 namespace fsd::instructions {
 namespace {
 
-bool isLetter(char c) { return std::isalpha(static_cast<unsigned char>(c)) != 0; }
-bool isDigit(char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; }
-bool isNumberToken(const std::string& t) { return !t.empty() && isDigit(t[0]); }
+bool isLetter(char c) {
+  return std::isalpha(static_cast<unsigned char>(c)) != 0;
+}
+bool isDigit(char c) {
+  return std::isdigit(static_cast<unsigned char>(c)) != 0;
+}
+bool isNumberToken(const std::string& t) {
+  return !t.empty() && isDigit(t[0]);
+}
 
 }  // namespace
 
@@ -60,7 +66,8 @@ std::vector<std::string> Tokenizer::split(const std::string& text) {
 
 void Tokenizer::reindex() {
   index_.clear();
-  for (std::size_t i = 0; i < tokens_.size(); ++i) index_[tokens_[i]] = static_cast<std::int32_t>(i);
+  for (std::size_t i = 0; i < tokens_.size(); ++i)
+    index_[tokens_[i]] = static_cast<std::int32_t>(i);
 }
 
 Tokenizer Tokenizer::build(const std::vector<std::string>& texts, const Config& config) {
@@ -79,7 +86,8 @@ Tokenizer Tokenizer::build(const std::vector<std::string>& texts, const Config& 
   }
   for (const auto& [w, c] : words) {
     if (c < config.min_count) continue;
-    if (config.max_size > 0 && tok.tokens_.size() >= static_cast<std::size_t>(config.max_size)) break;
+    if (config.max_size > 0 && tok.tokens_.size() >= static_cast<std::size_t>(config.max_size))
+      break;
     tok.tokens_.push_back(w);
     tok.counts_.push_back(c);
   }
@@ -138,7 +146,8 @@ Tokenizer Tokenizer::fromJson(const std::string& text, const std::string& label)
   Tokenizer tok;
   if (const json::Json* cfg = r.get("config")) {
     json::ObjectReader c(label, *cfg, "/config");
-    tok.config_.min_count = static_cast<int>(c.optionalInteger("min_count", 1, 1 << 30).value_or(1));
+    tok.config_.min_count =
+        static_cast<int>(c.optionalInteger("min_count", 1, 1 << 30).value_or(1));
     tok.config_.max_size = static_cast<int>(c.optionalInteger("max_size", 0, 1 << 30).value_or(0));
     c.finish();
   }
@@ -186,8 +195,12 @@ Tokenizer Tokenizer::fromJson(const std::string& text, const std::string& label)
   return tok;
 }
 
-Tokenizer Tokenizer::load(const std::string& path) { return fromJson(readTextFile(path), path); }
+Tokenizer Tokenizer::load(const std::string& path) {
+  return fromJson(readTextFile(path), path);
+}
 
-void Tokenizer::save(const std::string& path) const { writeFileAtomic(path, toJson()); }
+void Tokenizer::save(const std::string& path) const {
+  writeFileAtomic(path, toJson());
+}
 
 }  // namespace fsd::instructions

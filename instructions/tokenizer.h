@@ -17,8 +17,8 @@ inline constexpr const char* kVocabSchema = "fsdvln.vocab/1";
 class Tokenizer {
  public:
   struct Config {
-    int min_count = 1;   // a word seen fewer times in training is left out of the vocabulary
-    int max_size = 0;    // 0: no cap; otherwise the most frequent words (ties alphabetical)
+    int min_count = 1;  // a word seen fewer times in training is left out of the vocabulary
+    int max_size = 0;   // 0: no cap; otherwise the most frequent words (ties alphabetical)
   };
 
   // Fixed ids of the special tokens.

@@ -1,7 +1,7 @@
 #include "instructions/writer.h"
 
-#include <cmath>
 #include <cctype>
+#include <cmath>
 
 #include "worlds/describe.h"
 
@@ -46,28 +46,36 @@ std::vector<Group> groupsOf(const std::vector<Action>& actions) {
 struct Span {
   int first = 0, last = 0;
   double forward_m = 0;
-  int vertical = 0;          // net 3 m steps, + up
-  double end_altitude = 0;   // after its vertical moves
-  int turn_steps = 0;        // + left, - right (the turn ending the clause)
-  bool climb_only = false;   // the take-off clause of a ground start
-  bool final = false;        // ends with stop
-  sim::FilePose turn_pose;   // where the turn happens
+  int vertical = 0;         // net 3 m steps, + up
+  double end_altitude = 0;  // after its vertical moves
+  int turn_steps = 0;       // + left, - right (the turn ending the clause)
+  bool climb_only = false;  // the take-off clause of a ground start
+  bool final = false;       // ends with stop
+  sim::FilePose turn_pose;  // where the turn happens
   sim::FilePose start_pose;
   std::optional<LandmarkMention> at_turn, passed;
 };
 
-const std::string& pick(Rng& rng, const std::vector<std::string>& options) { return rng.pick(options); }
+const std::string& pick(Rng& rng, const std::vector<std::string>& options) {
+  return rng.pick(options);
+}
 
 std::string capitalise(std::string s) {
   if (!s.empty()) s[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(s[0])));
   return s;
 }
 
-int roundTo5(double v) { return std::max(5, static_cast<int>(std::lround(v / 5.0)) * 5); }
+int roundTo5(double v) {
+  return std::max(5, static_cast<int>(std::lround(v / 5.0)) * 5);
+}
 
-std::string metres(double m) { return "about " + std::to_string(roundTo5(m)) + " metres"; }
+std::string metres(double m) {
+  return "about " + std::to_string(roundTo5(m)) + " metres";
+}
 
-std::string dirWord(int turn_steps) { return turn_steps > 0 ? "left" : "right"; }
+std::string dirWord(int turn_steps) {
+  return turn_steps > 0 ? "left" : "right";
+}
 
 std::string turnPhrase(int steps, Rng& rng, bool degrees) {
   const std::string d = dirWord(steps);
@@ -77,7 +85,8 @@ std::string turnPhrase(int steps, Rng& rng, bool degrees) {
                       "turn " + std::to_string(30 * n) + " degrees to the " + d});
   }
   switch (n) {
-    case 1: return pick(rng, {"bear slightly " + d, "veer a little to the " + d, "turn slightly " + d});
+    case 1:
+      return pick(rng, {"bear slightly " + d, "veer a little to the " + d, "turn slightly " + d});
     case 2: return pick(rng, {"turn " + d, "bear " + d, "swing " + d});
     case 3: return pick(rng, {"turn " + d, "make a " + d + " turn", "take a " + d, "turn " + d});
     case 4:
@@ -103,7 +112,8 @@ std::string moveVerb(Rng& rng, bool first) {
     return pick(rng, {"fly straight ahead", "fly forward", "go straight", "head forward",
                       "move ahead", "fly ahead"});
   }
-  return pick(rng, {"keep going", "continue", "carry on", "keep flying", "fly on", "continue straight"});
+  return pick(rng,
+              {"keep going", "continue", "carry on", "keep flying", "fly on", "continue straight"});
 }
 
 std::string untilWords(Rng& rng) {
@@ -154,17 +164,20 @@ std::string turnClause(const Span& s, int family, bool first, bool ground, Rng& 
       case 3:
         return motion(s, first, ground, rng, s.forward_m >= 15) + " to " + lm + " and " + turn;
       default:
-        return motion(s, first, ground, rng, false) + " " + untilWords(rng) + " " + lm + ", then " + turn;
+        return motion(s, first, ground, rng, false) + " " + untilWords(rng) + " " + lm + ", then " +
+               turn;
     }
   }
-  return motion(s, first, ground, rng, s.forward_m > 0) + pick(rng, {", then ", " and then ", " and "}) + turn;
+  return motion(s, first, ground, rng, s.forward_m > 0) +
+         pick(rng, {", then ", " and then ", " and "}) + turn;
 }
 
-std::string finalClause(const Span& s, int family, bool first, bool ground, const std::string& target,
-                        Rng& rng) {
-  const std::string goal = family == 2 ? pick(rng, {"stop at your destination", "stop when you reach your destination",
-                                                     "stop beside " + target})
-                                       : stopWords(rng) + " " + besideWords(rng) + " " + target;
+std::string finalClause(const Span& s, int family, bool first, bool ground,
+                        const std::string& target, Rng& rng) {
+  const std::string goal =
+      family == 2 ? pick(rng, {"stop at your destination", "stop when you reach your destination",
+                               "stop beside " + target})
+                  : stopWords(rng) + " " + besideWords(rng) + " " + target;
   std::string out;
   if (s.passed) {
     const std::string past = pick(rng, {"past ", "by "}) + mention(*s.passed, rng);
@@ -182,7 +195,8 @@ std::string finalClause(const Span& s, int family, bool first, bool ground, cons
 
 }  // namespace
 
-WrittenInstruction writeInstruction(const Landmarks& landmarks, const Route& route, Rng& rng, int family) {
+WrittenInstruction writeInstruction(const Landmarks& landmarks, const Route& route, Rng& rng,
+                                    int family) {
   WrittenInstruction w;
   w.family = family >= 0 ? family % kTemplateFamilies : rng.integer(0, kTemplateFamilies - 1);
   const std::vector<Group> groups = groupsOf(route.actions);
@@ -242,10 +256,12 @@ WrittenInstruction writeInstruction(const Landmarks& landmarks, const Route& rou
   std::vector<int> named = {route.target};
   for (Span& s : spans) {
     if (s.turn_steps != 0) {
-      s.at_turn = landmarks.forTurn(s.turn_pose.position, s.turn_pose.yaw_deg, s.start_pose.position, named);
+      s.at_turn = landmarks.forTurn(s.turn_pose.position, s.turn_pose.yaw_deg,
+                                    s.start_pose.position, named);
       if (s.at_turn) named.push_back(s.at_turn->building);
     } else if (s.final && s.forward_m >= 24) {
-      s.passed = landmarks.passedOn(s.start_pose.position, s.turn_pose.position, s.turn_pose.yaw_deg, named);
+      s.passed = landmarks.passedOn(s.start_pose.position, s.turn_pose.position,
+                                    s.turn_pose.yaw_deg, named);
       if (s.passed) named.push_back(s.passed->building);
     }
   }
@@ -264,12 +280,14 @@ WrittenInstruction writeInstruction(const Landmarks& landmarks, const Route& rou
       text = turnClause(s, w.family, first, ground, rng);
     }
     if (w.family == 3) {
-      if (s.final && !first) text = pick(rng, {"finally, ", "lastly, ", "at the end, "}) + text;
-      else text = (first ? kOrdinals[0] : kOrdinals[1 + (i % 3)]) + text;
+      if (s.final && !first)
+        text = pick(rng, {"finally, ", "lastly, ", "at the end, "}) + text;
+      else
+        text = (first ? kOrdinals[0] : kOrdinals[1 + (i % 3)]) + text;
     }
     if (w.family == 2 && first) {
-      text = pick(rng, {"Your destination is " + target + ". ", "You are heading for " + target + ". ",
-                        "Fly to " + target + ". "}) +
+      text = pick(rng, {"Your destination is " + target + ". ",
+                        "You are heading for " + target + ". ", "Fly to " + target + ". "}) +
              capitalise(text);
     }
     text = capitalise(text) + ".";
@@ -284,7 +302,8 @@ WrittenInstruction writeInstruction(const Landmarks& landmarks, const Route& rou
   for (std::size_t i = 1; i < named.size(); ++i) {
     w.landmarks.push_back(landmarks.sim().world().buildings[static_cast<std::size_t>(named[i])].id);
   }
-  w.landmarks.push_back(landmarks.sim().world().buildings[static_cast<std::size_t>(route.target)].id);
+  w.landmarks.push_back(
+      landmarks.sim().world().buildings[static_cast<std::size_t>(route.target)].id);
   return w;
 }
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "instructions/landmarks.h"
 #include "core/random.h"
+#include "instructions/landmarks.h"
 #include "sim/episode.h"
 
 namespace fsd::instructions {
@@ -16,15 +16,15 @@ namespace fsd::instructions {
 inline constexpr int kTemplateFamilies = 4;
 
 struct Route {
-  std::vector<sim::Action> actions;   // merged, ending with stop
-  std::vector<sim::FilePose> poses;   // poses[i]: the pose before actions[i]
-  bool ground_start = false;          // the UAV starts on the ground and climbs first
-  int target = -1;                    // the building the goal is beside
+  std::vector<sim::Action> actions;  // merged, ending with stop
+  std::vector<sim::FilePose> poses;  // poses[i]: the pose before actions[i]
+  bool ground_start = false;         // the UAV starts on the ground and climbs first
+  int target = -1;                   // the building the goal is beside
 };
 
 struct WrittenInstruction {
-  std::string text;                   // the clauses' texts joined by spaces
-  std::vector<sim::Clause> clauses;   // in action order, covering every action once
+  std::string text;                    // the clauses' texts joined by spaces
+  std::vector<sim::Clause> clauses;    // in action order, covering every action once
   std::vector<std::string> landmarks;  // ids of the buildings named, the target last
   int family = 0;
 };

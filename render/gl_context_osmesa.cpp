@@ -6,8 +6,8 @@
 #include <thread>
 #include <vector>
 
-#include "render/gl_context.h"
 #include "core/error.h"
+#include "render/gl_context.h"
 
 namespace fsd::render {
 namespace {

@@ -12,8 +12,8 @@
 #include <limits>
 #include <string>
 
-#include "render/detail/scene_shaders.h"
 #include "core/error.h"
+#include "render/detail/scene_shaders.h"
 
 namespace fsd::render {
 
@@ -204,7 +204,8 @@ struct SceneRenderer::Impl {
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH24_STENCIL8, w, h);
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_rb);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER,
+                              depth_rb);
     if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
       throw Error("render: cannot make a " + std::to_string(w) + "x" + std::to_string(h) +
                   " framebuffer");

@@ -7,7 +7,7 @@ set -euo pipefail
 PACKAGES=(
   ca-certificates g++ make cmake pkg-config git
   libbullet-dev liboctomap-dev libosmesa6-dev libopencv-dev
-  libeigen3-dev nlohmann-json3-dev catch2 libcli11-dev
+  libeigen3-dev nlohmann-json3-dev catch2 libcli11-dev clang-format
 )
 if [ "${1:-}" = "--if-missing" ]; then
   missing=0

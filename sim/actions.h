@@ -35,17 +35,17 @@ struct ActionEffect {
 
 int actionId(Action a);          // 0-7, our id
 int openFlyId(Action a);         // 0, 1, 2, 3, 4, 5, 8, 9
-const char* actionName(Action a);  // "stop", "forward_3", ...
+const char* toString(Action a);  // "stop", "forward_3", ...
 ActionEffect actionEffect(Action a);
 
 std::optional<Action> actionFromId(int id);
 std::optional<Action> actionFromOpenFlyId(int id);
-std::optional<Action> actionFromName(const std::string& name);
+std::optional<Action> parseAction(const std::string& name);
 // "stop, forward_3, ..." for messages.
 std::string actionNameList();
 // Throws fsd::Error "unknown action 'NAME' (valid: stop, forward_3, ...)".
-Action parseAction(const std::string& name);
+Action requireAction(const std::string& name);
 // A comma-separated list such as "forward_9,turn_left,stop"; empty items are an error.
-std::vector<Action> parseActionList(const std::string& text);
+std::vector<Action> requireActionList(const std::string& text);
 
 }  // namespace fsd::sim

@@ -58,7 +58,9 @@ double PrimitiveGrid::distanceToCell(double x, double y, int ix, int iy) const {
 ClearanceIndex::ClearanceIndex(std::vector<worlds::Primitive> primitives, Config config)
     : primitives_(std::move(primitives)), grid_(primitives_, config.cell_m) {}
 
-double ClearanceIndex::clearance(Vec3 p) const { return nearest(p, nullptr); }
+double ClearanceIndex::clearance(Vec3 p) const {
+  return nearest(p, nullptr);
+}
 
 double ClearanceIndex::nearest(Vec3 p, int* primitive) const {
   double best = std::numeric_limits<double>::infinity();

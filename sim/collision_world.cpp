@@ -15,8 +15,12 @@ using worlds::PrimitiveKind;
 using worlds::Vec3;
 
 namespace {
-btVector3 bt(Vec3 v) { return btVector3(btScalar(v.x), btScalar(v.y), btScalar(v.z)); }
-Vec3 vec(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+btVector3 bt(Vec3 v) {
+  return btVector3(btScalar(v.x), btScalar(v.y), btScalar(v.z));
+}
+Vec3 vec(const btVector3& v) {
+  return {v.x(), v.y(), v.z()};
+}
 
 btTransform placement(Vec3 origin, double yaw) {
   btTransform t;
@@ -181,7 +185,8 @@ MoveCheck CollisionWorld::checkMove(Vec3 from, Vec3 to) const {
     hit = cb.m_closestHitFraction;
     Vec3 n = normalized(vec(cb.m_hitNormalWorld));
     if (dot(n, delta) > 0) n = -n;  // towards the UAV, whichever way Bullet reports it
-    contact = Contact{vec(cb.m_hitPointWorld), n, impl_->idOf(cb.m_hitCollisionObject->getUserIndex())};
+    contact =
+        Contact{vec(cb.m_hitPointWorld), n, impl_->idOf(cb.m_hitCollisionObject->getUserIndex())};
   }
   if (!contact) return out;
   out.free = false;

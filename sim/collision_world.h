@@ -21,8 +21,8 @@ namespace fsd::sim {
 // move reports how far it got and what it touched.
 struct MoveCheck {
   bool free = true;
-  double fraction = 1;      // of the segment that is safe to fly (margin already taken off)
-  worlds::Vec3 reached;     // from + fraction * (to - from)
+  double fraction = 1;             // of the segment that is safe to fly (margin already taken off)
+  worlds::Vec3 reached;            // from + fraction * (to - from)
   std::optional<Contact> contact;  // set when blocked
 };
 

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "sim/actions.h"
 #include "core/extras.h"
+#include "sim/actions.h"
 #include "worlds/vec.h"
 
 namespace fsd::sim {
@@ -42,7 +42,7 @@ struct Episode {
   FilePose start;
   Goal goal;
   std::optional<std::string> split;
-  std::vector<FilePose> reference_path;  // the start, then one pose per non-stop action
+  std::vector<FilePose> reference_path;   // the start, then one pose per non-stop action
   std::vector<Action> reference_actions;  // ending with stop
   std::vector<std::string> landmarks;
   std::vector<Clause> clauses;

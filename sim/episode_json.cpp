@@ -1,9 +1,9 @@
 #include <cmath>
 
-#include "sim/episode.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "sim/episode.h"
 
 namespace fsd::sim {
 
@@ -12,7 +12,9 @@ using json::ObjectReader;
 
 namespace {
 
-worlds::Vec3 toVec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+worlds::Vec3 toVec3(const std::vector<double>& v) {
+  return {v[0], v[1], v[2]};
+}
 
 FilePose readPose(ObjectReader& parent, const std::string& key) {
   ObjectReader r(parent.source(), parent.require(key, "an object {position, yaw_deg}"),
@@ -66,7 +68,7 @@ std::vector<Action> readReferenceActions(ObjectReader& r) {
   }
   for (std::size_t i = 0; i < v->size(); ++i) {
     const Json& e = (*v)[i];
-    const auto a = e.is_string() ? actionFromName(e.get<std::string>()) : std::nullopt;
+    const auto a = e.is_string() ? parseAction(e.get<std::string>()) : std::nullopt;
     if (!a) {
       json::failValue(r.source(), json::childPointer(ptr, i),
                       "an action name (" + actionNameList() + ")", e);
@@ -93,8 +95,10 @@ std::vector<Clause> readClauses(ObjectReader& r, int action_count) {
     const Json& range = c.require("actions", "an array [first, last]");
     const std::string rp = c.pointerOf("actions");
     const long long max = action_count > 0 ? action_count - 1 : 1000000;
-    const std::string expected = "[first, last], 0-based indices into reference_actions with first "
-                                 "<= last <= " + std::to_string(max);
+    const std::string expected =
+        "[first, last], 0-based indices into reference_actions with first "
+        "<= last <= " +
+        std::to_string(max);
     if (!range.is_array() || range.size() != 2 || !range[0].is_number_integer() ||
         !range[1].is_number_integer()) {
       json::failValue(r.source(), rp, expected, range);
@@ -141,7 +145,9 @@ Episode readEpisode(const Json& doc, const std::string& source, const std::strin
   return e;
 }
 
-Json vec3(worlds::Vec3 v) { return Json::array({v.x, v.y, v.z}); }
+Json vec3(worlds::Vec3 v) {
+  return Json::array({v.x, v.y, v.z});
+}
 
 }  // namespace
 
@@ -197,7 +203,8 @@ std::string episodeToJson(const Episode& e) {
   if (e.split) j["split"] = *e.split;
   j["world"] = e.world;
   j["instruction"] = e.instruction;
-  j["start"] = {{"position", vec3(e.start.position)}, {"yaw_deg", worlds::wrapDeg(e.start.yaw_deg)}};
+  j["start"] = {{"position", vec3(e.start.position)},
+                {"yaw_deg", worlds::wrapDeg(e.start.yaw_deg)}};
   j["goal"] = {{"position", vec3(e.goal.position)}, {"radius_m", e.goal.radius_m}};
   if (!e.reference_path.empty()) {
     Json path = Json::array();
@@ -208,7 +215,7 @@ std::string episodeToJson(const Episode& e) {
   }
   if (!e.reference_actions.empty()) {
     Json names = Json::array();
-    for (Action a : e.reference_actions) names.push_back(actionName(a));
+    for (Action a : e.reference_actions) names.push_back(toString(a));
     j["reference_actions"] = names;
   }
   if (!e.landmarks.empty()) j["landmarks"] = e.landmarks;

@@ -15,14 +15,18 @@ constexpr MetricConvention kConventions[] = {
     MetricConvention::Textbook, MetricConvention::AerialVln, MetricConvention::OpenFly,
     MetricConvention::CityNav, MetricConvention::TravelUav};
 
-double dist3(Vec3 a, Vec3 b) { return norm(a - b); }
-double dist2(Vec3 a, Vec3 b) { return std::hypot(a.x - b.x, a.y - b.y); }
+double dist3(Vec3 a, Vec3 b) {
+  return norm(a - b);
+}
+double dist2(Vec3 a, Vec3 b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
 // Where success, OSR and NE differ between conventions (shared/notes/anchors.md).
 struct Rules {
-  bool planar_ne = false;      // NE in xy (AerialVLN)
-  bool planar_osr = false;     // OSR in xy (AerialVLN, CityNav)
-  bool strict = false;         // distance < radius instead of <= (OpenFly, CityNav)
+  bool planar_ne = false;              // NE in xy (AerialVLN)
+  bool planar_osr = false;             // OSR in xy (AerialVLN, CityNav)
+  bool strict = false;                 // distance < radius instead of <= (OpenFly, CityNav)
   bool success_at_step_limit = false;  // the end of the step budget counts like stop
   bool success_any_end = false;        // no stop needed (CityNav)
   bool ndtw = false;
@@ -52,7 +56,7 @@ Rules rulesOf(MetricConvention c) {
 }
 }  // namespace
 
-const char* conventionName(MetricConvention c) {
+const char* toString(MetricConvention c) {
   switch (c) {
     case MetricConvention::Textbook: return "textbook";
     case MetricConvention::AerialVln: return "aerialvln";
@@ -63,11 +67,11 @@ const char* conventionName(MetricConvention c) {
   return "textbook";
 }
 
-MetricConvention parseConvention(const std::string& name) {
+MetricConvention requireConvention(const std::string& name) {
   std::string valid;
   for (MetricConvention c : kConventions) {
-    if (name == conventionName(c)) return c;
-    valid += std::string(valid.empty() ? "" : ", ") + conventionName(c);
+    if (name == toString(c)) return c;
+    valid += std::string(valid.empty() ? "" : ", ") + toString(c);
   }
   throw Error("unknown metrics convention '" + name + "' (valid: " + valid + ")");
 }

@@ -17,9 +17,9 @@ namespace fsd::sim {
 inline constexpr const char* kMetricsSchema = "fsdvln.metrics/1";
 
 enum class MetricConvention { Textbook, AerialVln, OpenFly, CityNav, TravelUav };
-const char* conventionName(MetricConvention c);
+const char* toString(MetricConvention c);
 // Throws fsd::Error "unknown metrics convention 'X' (valid: textbook, aerialvln, ...)".
-MetricConvention parseConvention(const std::string& name);
+MetricConvention requireConvention(const std::string& name);
 
 // What the metrics need besides the step records.
 struct MetricsInput {

@@ -5,14 +5,18 @@ namespace fsd::sim {
 using json::Json;
 
 namespace {
-Json number(double v) { return roundForFile(v); }
-Json optional(const std::optional<double>& v) { return v ? number(*v) : Json(nullptr); }
+Json number(double v) {
+  return roundForFile(v);
+}
+Json optional(const std::optional<double>& v) {
+  return v ? number(*v) : Json(nullptr);
+}
 }  // namespace
 
 Json metricsToJson(const EpisodeMetrics& m, bool with_schema) {
   Json j;
   if (with_schema) j["schema"] = kMetricsSchema;
-  j["convention"] = conventionName(m.convention);
+  j["convention"] = toString(m.convention);
   j["ne_m"] = number(m.ne_m);
   j["success"] = m.success;
   j["oracle_success"] = m.oracle_success;
@@ -33,7 +37,7 @@ std::string metricsJson(const EpisodeMetrics& m, bool with_schema) {
 std::string aggregateJson(const AggregateMetrics& m) {
   Json j;
   j["schema"] = kMetricsSchema;
-  j["convention"] = conventionName(m.convention);
+  j["convention"] = toString(m.convention);
   j["episodes"] = m.episodes;
   j["success_rate"] = number(m.success_rate);
   j["oracle_success_rate"] = number(m.oracle_success_rate);

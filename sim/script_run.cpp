@@ -26,7 +26,7 @@ std::string summaryJson(const Simulator& sim, const ScriptOutcome& outcome) {
   const StepRecord& last = sim.last();
   Json s;
   s["steps"] = last.step;
-  const char* reason = endReasonName(last.reason);
+  const char* reason = toString(last.reason);
   s["reason"] = reason ? Json(reason) : Json(nullptr);
   s["ignored"] = outcome.ignored;
   s["sim_time_s"] = roundForFile(sim.simTime());

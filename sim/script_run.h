@@ -14,7 +14,7 @@
 namespace fsd::sim {
 
 struct ScriptOutcome {
-  int ignored = 0;  // actions given after the episode ended
+  int ignored = 0;                        // actions given after the episode ended
   std::optional<EpisodeMetrics> metrics;  // with a goal
 };
 

@@ -14,11 +14,16 @@ namespace {
 void cosSinDeg(double deg, double& c, double& s) {
   double d = std::fmod(deg, 360.0);
   if (d < 0) d += 360.0;
-  if (d == 0) c = 1, s = 0;
-  else if (d == 90) c = 0, s = 1;
-  else if (d == 180) c = -1, s = 0;
-  else if (d == 270) c = 0, s = -1;
-  else c = std::cos(worlds::degToRad(d)), s = std::sin(worlds::degToRad(d));
+  if (d == 0)
+    c = 1, s = 0;
+  else if (d == 90)
+    c = 0, s = 1;
+  else if (d == 180)
+    c = -1, s = 0;
+  else if (d == 270)
+    c = 0, s = -1;
+  else
+    c = std::cos(worlds::degToRad(d)), s = std::sin(worlds::degToRad(d));
 }
 }  // namespace
 
@@ -38,11 +43,13 @@ Simulator::~Simulator() = default;
 
 bool Simulator::inBounds(Vec3 p) const {
   const auto& b = world_.bounds;
-  return p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y &&
-         p.z >= b.min.z && p.z <= b.max.z;
+  return p.x >= b.min.x && p.x <= b.max.x && p.y >= b.min.y && p.y <= b.max.y && p.z >= b.min.z &&
+         p.z <= b.max.z;
 }
 
-worlds::Pose Simulator::pose() const { return {position_, worlds::degToRad(yaw_deg_)}; }
+worlds::Pose Simulator::pose() const {
+  return {position_, worlds::degToRad(yaw_deg_)};
+}
 
 StepRecord Simulator::recordHere(int step, std::optional<Action> action) const {
   StepRecord r;
@@ -62,8 +69,8 @@ const StepRecord& Simulator::reset(const Episode& episode) {
 }
 
 const StepRecord& Simulator::reset(const FilePose& start, std::optional<Goal> goal, int max_steps) {
-  if (max_steps < 1) throw Error("simulator: expected a step limit of at least 1, got " +
-                                 std::to_string(max_steps));
+  if (max_steps < 1)
+    throw Error("simulator: expected a step limit of at least 1, got " + std::to_string(max_steps));
   position_ = start.position;
   yaw_deg_ = worlds::wrapDeg(start.yaw_deg);
   sim_time_ = 0;
@@ -92,7 +99,7 @@ const StepRecord& Simulator::step(Action action) {
   if (records_.empty()) throw Error("simulator: step() before reset()");
   if (done()) {
     throw Error(std::string("simulator: the episode has ended (") +
-                endReasonName(records_.back().reason) + ")");
+                toString(records_.back().reason) + ")");
   }
   const int index = static_cast<int>(records_.size());
   const ActionEffect e = actionEffect(action);
@@ -109,7 +116,7 @@ const StepRecord& Simulator::step(Action action) {
     cosSinDeg(yaw_deg_, c, s);
     const Vec3 target = position_ + Vec3{e.forward_m * c, e.forward_m * s, e.up_m};
     const double duration = std::max(std::abs(e.forward_m) / config_.horizontal_speed,
-                                      std::abs(e.up_m) / config_.vertical_speed);
+                                     std::abs(e.up_m) / config_.vertical_speed);
     const MoveCheck check = collision_.checkMove(position_, target);
     if (check.free) {
       position_ = target;

@@ -12,7 +12,7 @@ namespace fsd::sim {
 
 enum class EndReason { None, Stop, Collision, StepLimit, OutOfBounds };
 // "stop", "collision", "step_limit", "out_of_bounds"; nullptr for None (JSON null).
-const char* endReasonName(EndReason r);
+const char* toString(EndReason r);
 
 struct Contact {
   worlds::Vec3 point;
@@ -24,8 +24,8 @@ struct StepRecord {
   int step = 0;
   std::optional<Action> action;  // none for step 0
   worlds::Vec3 position;
-  double yaw_deg = 0;            // wrapped to (-180, 180]
-  double altitude_m = 0;         // above the ground plane z = 0
+  double yaw_deg = 0;     // wrapped to (-180, 180]
+  double altitude_m = 0;  // above the ground plane z = 0
   bool collided = false;
   std::optional<Contact> contact;
   std::optional<double> clearance_m;  // none in a world without buildings

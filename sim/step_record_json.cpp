@@ -1,10 +1,10 @@
-#include <cmath>
-
 #include "sim/step_record_json.h"
+
+#include <cmath>
 
 namespace fsd::sim {
 
-const char* endReasonName(EndReason r) {
+const char* toString(EndReason r) {
   switch (r) {
     case EndReason::None: return nullptr;
     case EndReason::Stop: return "stop";
@@ -33,7 +33,7 @@ json::Json vec3(worlds::Vec3 v) {
 json::Json stepRecordToJson(const StepRecord& r) {
   json::Json j;
   j["step"] = r.step;
-  j["action"] = r.action ? json::Json(actionName(*r.action)) : json::Json(nullptr);
+  j["action"] = r.action ? json::Json(toString(*r.action)) : json::Json(nullptr);
   j["pose"] = {{"position", vec3(r.position)}, {"yaw_deg", roundForFile(r.yaw_deg)}};
   j["altitude_m"] = roundForFile(r.altitude_m);
   j["collided"] = r.collided;
@@ -47,14 +47,16 @@ json::Json stepRecordToJson(const StepRecord& r) {
   j["clearance_m"] = r.clearance_m ? json::Json(roundForFile(*r.clearance_m)) : json::Json(nullptr);
   j["sim_time_s"] = roundForFile(r.sim_time_s);
   j["done"] = r.done;
-  const char* reason = endReasonName(r.reason);
+  const char* reason = toString(r.reason);
   j["reason"] = reason ? json::Json(reason) : json::Json(nullptr);
-  j["decision_ms"] = r.decision_ms ? json::Json(roundForFile(*r.decision_ms, 1e-3))
-                                   : json::Json(nullptr);
+  j["decision_ms"] =
+      r.decision_ms ? json::Json(roundForFile(*r.decision_ms, 1e-3)) : json::Json(nullptr);
   j["vlsf_version"] = r.vlsf_version ? json::Json(*r.vlsf_version) : json::Json(nullptr);
   return j;
 }
 
-std::string stepRecordJson(const StepRecord& r) { return stepRecordToJson(r).dump(); }
+std::string stepRecordJson(const StepRecord& r) {
+  return stepRecordToJson(r).dump();
+}
 
 }  // namespace fsd::sim

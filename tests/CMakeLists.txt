@@ -26,3 +26,14 @@ fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
 # the images it writes).
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY
   LIBS worlds nlohmann_json::nlohmann_json opencv_imgcodecs)
+
+# The format check (.clang-format, 100 columns) runs with the tests, so CI enforces it.
+find_program(FSDVLN_CLANG_FORMAT clang-format)
+if(FSDVLN_CLANG_FORMAT)
+  add_test(NAME "format: every C++ file as clang-format makes it"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check-format.sh)
+  set_tests_properties("format: every C++ file as clang-format makes it" PROPERTIES LABELS format)
+else()
+  message(WARNING "clang-format not found: the format check is not part of the tests "
+                  "(scripts/install-deps.sh installs it)")
+endif()

@@ -12,8 +12,9 @@ void setupDatasetStats(CLI::App& parent) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
-      "stats", "Trajectory-length and action-count histograms (the paper's Figure 3), instruction and "
-               "vocabulary statistics");
+      "stats",
+      "Trajectory-length and action-count histograms (the paper's Figure 3), instruction and "
+      "vocabulary statistics");
   cmd->add_option("DIR", args->dir, "data set folder (from dataset build)")->required();
   cmd->add_option("--out", args->png, "also draw the histograms into this PNG");
   cmd->callback([args] {

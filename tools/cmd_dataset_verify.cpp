@@ -3,9 +3,9 @@
 #include <iostream>
 #include <optional>
 
+#include "core/error.h"
 #include "instructions/dataset.h"
 #include "tools/command.h"
-#include "core/error.h"
 
 namespace {
 
@@ -16,8 +16,9 @@ void setupDatasetVerify(CLI::App& parent) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
-      "verify", "Replay every reference through the simulator: SR, collisions, pose mismatches "
-                "(exit 1 if any episode fails)");
+      "verify",
+      "Replay every reference through the simulator: SR, collisions, pose mismatches "
+      "(exit 1 if any episode fails)");
   cmd->add_option("DIR", args->dir, "data set folder (from dataset build)")->required();
   cmd->add_option("--split", args->split, "train, val_seen or val_unseen (default: all)");
   cmd->add_option("--threads", args->threads, "worker threads")->default_val(2);

@@ -15,8 +15,9 @@ void setupFly(CLI::App& parent) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
-      "fly", "Fly a UAV by hand through a world: reads keys and action names from the terminal "
-             "or a pipe (type help inside)");
+      "fly",
+      "Fly a UAV by hand through a world: reads keys and action names from the terminal "
+      "or a pipe (type help inside)");
   cmd->add_option("--world", args->world, "world file (fsdvln.world/1)")->required();
   cmd->add_option("--start", args->start,
                   "x,y,z,yaw_deg (default: above the middle of the first street, 20 m up)");

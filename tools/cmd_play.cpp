@@ -1,6 +1,7 @@
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <iostream>
-#include <unistd.h>
 
 #include "agent/runtime/play.h"
 #include "tools/command.h"
@@ -14,8 +15,9 @@ void setupPlay(CLI::App& parent) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
-      "play", "Play a scenario (a script or a data set episode) back into a run dump: frames, "
-              "depth, trajectory.json, topdown.png, montage.png, metrics.json");
+      "play",
+      "Play a scenario (a script or a data set episode) back into a run dump: frames, "
+      "depth, trajectory.json, topdown.png, montage.png, metrics.json");
   cmd->add_option("SCENARIO", args->scenario, "scenario file (fsdvln.scenario/1)")->required();
   cmd->add_option("--out", args->out, "the run dump folder (refused if it exists, see --force)")
       ->required();
@@ -30,7 +32,7 @@ void setupPlay(CLI::App& parent) {
     options.out_dir = args->out;
     options.video = args->video;
     options.force = args->force;
-    options.convention = fsd::sim::parseConvention(args->metrics);
+    options.convention = fsd::sim::requireConvention(args->metrics);
     const bool tty = isatty(STDERR_FILENO);
     if (!args->quiet && tty) {
       options.progress = [](const std::string& line) {

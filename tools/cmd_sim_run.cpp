@@ -1,13 +1,12 @@
 // `fsdvln sim run`: step a UAV through a world from the shell, one step record per line, then
 // the summary line (DESIGN.md).
 #include <CLI/CLI.hpp>
-
 #include <memory>
 
+#include "core/error.h"
 #include "sim/script_run.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
-#include "core/error.h"
 #include "worlds/world_json.h"
 
 namespace {
@@ -35,7 +34,7 @@ void setupSimRun(CLI::App& parent) {
                   "metrics convention: textbook, aerialvln, openfly, citynav, traveluav");
   cmd->callback([a, radius] {
     namespace sim = fsd::sim;
-    const sim::MetricConvention convention = sim::parseConvention(a->metrics);
+    const sim::MetricConvention convention = sim::requireConvention(a->metrics);
     std::optional<sim::Episode> episode;
     if (!a->episode.empty()) episode = sim::loadEpisode(a->episode, a->index);
     // Flags are checked in this order so that a run with several bad ones names the same first.
@@ -54,7 +53,7 @@ void setupSimRun(CLI::App& parent) {
     }
     std::optional<std::vector<sim::Action>> actions;
     if (!a->actions.empty()) {
-      actions = sim::parseActionList(a->actions);
+      actions = sim::requireActionList(a->actions);
     } else if (!episode || episode->reference_actions.empty()) {
       throw fsd::Error("sim run: expected --actions a,b,c (or an episode with reference_actions)");
     }

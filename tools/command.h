@@ -25,6 +25,6 @@ void printLine(const std::string& line);
 #define FSDVLN_CONCAT_INNER(a, b) a##b
 #define FSDVLN_CONCAT(a, b) FSDVLN_CONCAT_INNER(a, b)
 // FSDVLN_COMMAND("world", 10, setupWorldInfo);
-#define FSDVLN_COMMAND(group, order, setup)                        \
+#define FSDVLN_COMMAND(group, order, setup)                      \
   static const bool FSDVLN_CONCAT(fsdvlnRegistered_, __LINE__) = \
       ::fsd::tools::registerCommand(group, order, setup)

@@ -1,17 +1,16 @@
 // fsdvln: the one command. Subcommands register themselves (tools/command.h); this file builds
 // the command tree, runs it, and turns every failure into the one-line error of DESIGN.md.
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <new>
 #include <iostream>
 #include <map>
+#include <new>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
-#include "tools/command.h"
 #include "core/error.h"
+#include "tools/command.h"
 
 namespace fsd::tools {
 namespace {

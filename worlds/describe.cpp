@@ -9,8 +9,8 @@ namespace {
 
 // Nouns that a building's tags or name may give it, in the order they win.
 constexpr std::array<const char*, 14> kNamedNouns = {
-    "lighthouse", "chimney", "crane", "tank", "silo", "warehouse", "container", "quay", "pier",
-    "pavilion", "hall", "tower", "shed", "kiosk"};
+    "lighthouse", "chimney", "crane",    "tank", "silo",  "warehouse", "container",
+    "quay",       "pier",    "pavilion", "hall", "tower", "shed",      "kiosk"};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),

@@ -13,9 +13,9 @@ struct Building;
 
 struct FootprintPart {
   bool circle = false;
-  Vec2 center;                 // circle centre
-  double radius = 0;           // circle radius
-  std::vector<Vec2> polygon;   // convex, counter-clockwise, when not a circle
+  Vec2 center;                // circle centre
+  double radius = 0;          // circle radius
+  std::vector<Vec2> polygon;  // convex, counter-clockwise, when not a circle
 };
 
 struct Footprint {

@@ -62,10 +62,10 @@ Building tower(City& city, const Rect& lot) {
     addSpire(b, rng.uniform(0.15, 0.25));
   }
   b.windows = rng.pickIfRange({Windows::Grid, Windows::Grid, Windows::Glass, Windows::Glass,
-                        Windows::Ribbon, Windows::None});
+                               Windows::Ribbon, Windows::None});
   paint(b,
-        rng.pickIfRange({Color::Grey, Color::Grey, Color::White, Color::Beige, Color::Blue, Color::Black,
-                  Color::Brown}),
+        rng.pickIfRange({Color::Grey, Color::Grey, Color::White, Color::Beige, Color::Blue,
+                         Color::Black, Color::Brown}),
         rng);
   return b;
 }

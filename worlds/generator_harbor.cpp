@@ -49,10 +49,10 @@ Building warehouse(City& city, const Rect& lot) {
   if (roll < 0.75) {
     b.tags.push_back("warehouse");
     b.windows = rng.pickIfRange({Windows::Louvered, Windows::Fan, Windows::None});
-    paint(
-        b,
-        rng.pickIfRange({Color::Brown, Color::Red, Color::Grey, Color::Beige, Color::Blue, Color::Green}),
-        rng);
+    paint(b,
+          rng.pickIfRange(
+              {Color::Brown, Color::Red, Color::Grey, Color::Beige, Color::Blue, Color::Green}),
+          rng);
   } else {
     // Harbour offices: taller, with the fan-shaped windows no other style has.
     b.height = rng.uniform(12, 32);
@@ -102,7 +102,8 @@ void waterfront(City& city, double water, double apron) {
       const double w = rng.uniform(10, 14), d = std::min(apron - 2, rng.uniform(5, 12));
       Building b = makeBox({x + w / 2, cy + rng.uniform(-1, 1)}, w, d, rng.uniform(2.6, 8));
       b.tags.push_back("container");
-      paint(b, rng.pickIfRange({Color::Red, Color::Blue, Color::Green, Color::Orange, Color::Grey}), rng);
+      paint(b, rng.pickIfRange({Color::Red, Color::Blue, Color::Green, Color::Orange, Color::Grey}),
+            rng);
       city.place(b);
       x += w + m + rng.uniform(1, 5);
     }

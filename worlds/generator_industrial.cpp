@@ -16,7 +16,8 @@ Building chimney(City& city, Vec2 at, double hLo, double hHi) {
   Building b = makeRound(Shape::Cylinder, at, rng.uniform(2.5, 5), rng.uniform(hLo, hHi));
   b.tags.push_back("chimney");
   b.name = "chimney";
-  paint(b, rng.pickIfRange({Color::Red, Color::Brown, Color::Grey, Color::White, Color::Black}), rng);
+  paint(b, rng.pickIfRange({Color::Red, Color::Brown, Color::Grey, Color::White, Color::Black}),
+        rng);
   return b;
 }
 
@@ -24,7 +25,8 @@ Building tank(City& city, Vec2 at, double diameter) {
   Rng& rng = city.rng();
   Building b = makeRound(Shape::Cylinder, at, diameter, rng.uniform(0.5, 1.1) * diameter + 3);
   b.tags.push_back("tank");
-  paint(b, rng.pickIfRange({Color::White, Color::White, Color::Grey, Color::Beige, Color::Green}), rng);
+  paint(b, rng.pickIfRange({Color::White, Color::White, Color::Grey, Color::Beige, Color::Green}),
+        rng);
   return b;
 }
 
@@ -37,7 +39,7 @@ Building industrialLandmark(City& city, Vec2 at, double foot) {
     b.size.y = b.size.x;
     paint(b,
           rng.pickIfRange({Color::Red, Color::White, Color::Orange, Color::Black, Color::Brown,
-                    Color::Yellow, Color::Blue, Color::Grey}),
+                           Color::Yellow, Color::Blue, Color::Grey}),
           rng);
     return b;
   }
@@ -46,7 +48,7 @@ Building industrialLandmark(City& city, Vec2 at, double foot) {
     b.height = rng.uniform(16, 45);
     paint(b,
           rng.pickIfRange({Color::Red, Color::Orange, Color::Yellow, Color::Blue, Color::Green,
-                    Color::Purple, Color::Pink, Color::White}),
+                           Color::Purple, Color::Pink, Color::White}),
           rng);
     return b;
   }
@@ -69,8 +71,8 @@ Building hall(City& city, const Rect& r) {
   b.tags.push_back("hall");
   b.windows = rng.pickIfRange({Windows::Ribbon, Windows::Ribbon, Windows::None, Windows::Louvered});
   paint(b,
-        rng.pickIfRange({Color::Grey, Color::Grey, Color::Beige, Color::Blue, Color::White, Color::Brown,
-                  Color::Green}),
+        rng.pickIfRange({Color::Grey, Color::Grey, Color::Beige, Color::Blue, Color::White,
+                         Color::Brown, Color::Green}),
         rng);
   return b;
 }

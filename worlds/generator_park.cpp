@@ -43,8 +43,9 @@ Building tree(City& city, Vec2 at) {
   const double d = rng.uniform(4, 9.5);
   Building t = makeRound(Shape::Tree, at, d, d * rng.uniform(1.2, 1.9));
   paint(t,
-        rng.chance(0.85) ? Color::Green
-                         : rng.pickIfRange({Color::Yellow, Color::Orange, Color::Red, Color::Brown}),
+        rng.chance(0.85)
+            ? Color::Green
+            : rng.pickIfRange({Color::Yellow, Color::Orange, Color::Red, Color::Brown}),
         rng);
   return t;
 }

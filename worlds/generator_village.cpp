@@ -20,7 +20,7 @@ Building villageLandmark(City& city, Vec2 at, double foot) {
     b.windows = rng.pickIfRange({Windows::None, Windows::Grid, Windows::Louvered});
     paint(b,
           rng.pickIfRange({Color::White, Color::Beige, Color::Grey, Color::Brown, Color::Red,
-                    Color::Yellow, Color::Pink}),
+                           Color::Yellow, Color::Pink}),
           rng);
     return b;
   }
@@ -72,7 +72,7 @@ Building house(City& city, Vec2 at, double w, double d, double yaw) {
   b.windows = rng.pickIfRange({Windows::Grid, Windows::None, Windows::None, Windows::Louvered});
   paint(b,
         rng.pickIfRange({Color::White, Color::White, Color::Beige, Color::Beige, Color::Pink,
-                  Color::Yellow, Color::Brown, Color::Red, Color::Grey}),
+                         Color::Yellow, Color::Brown, Color::Red, Color::Grey}),
         rng);
   return b;
 }

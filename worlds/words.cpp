@@ -91,20 +91,38 @@ std::string_view toString(Style s) {
   return "downtown";
 }
 
-std::optional<Shape> parseShape(std::string_view w) { return parseFrom(kAllShapes, w); }
+std::optional<Shape> parseShape(std::string_view w) {
+  return parseFrom(kAllShapes, w);
+}
 std::optional<Color> parseColor(std::string_view w) {
   if (w == "gray") return Color::Grey;
   return parseFrom(kAllColors, w);
 }
-std::optional<Windows> parseWindows(std::string_view w) { return parseFrom(kAllWindows, w); }
-std::optional<Roof> parseRoof(std::string_view w) { return parseFrom(kAllRoofs, w); }
-std::optional<Style> parseStyle(std::string_view w) { return parseFrom(kAllStyles, w); }
+std::optional<Windows> parseWindows(std::string_view w) {
+  return parseFrom(kAllWindows, w);
+}
+std::optional<Roof> parseRoof(std::string_view w) {
+  return parseFrom(kAllRoofs, w);
+}
+std::optional<Style> parseStyle(std::string_view w) {
+  return parseFrom(kAllStyles, w);
+}
 
-std::string shapeWords() { return joinWords(kAllShapes); }
-std::string colorWords() { return joinWords(kAllColors) + " (or gray)"; }
-std::string windowWords() { return joinWords(kAllWindows); }
-std::string roofWords() { return joinWords(kAllRoofs); }
-std::string styleWords() { return joinWords(kAllStyles); }
+std::string shapeWords() {
+  return joinWords(kAllShapes);
+}
+std::string colorWords() {
+  return joinWords(kAllColors) + " (or gray)";
+}
+std::string windowWords() {
+  return joinWords(kAllWindows);
+}
+std::string roofWords() {
+  return joinWords(kAllRoofs);
+}
+std::string styleWords() {
+  return joinWords(kAllStyles);
+}
 
 Rgb colorRgb(Color c) {
   switch (c) {

@@ -12,7 +12,20 @@
 namespace fsd::worlds {
 
 enum class Shape { Box, Cylinder, Tiered, Pagoda, LShape, Dome, House, Tree };
-enum class Color { White, Grey, Black, Red, Orange, Yellow, Green, Blue, Brown, Beige, Pink, Purple };
+enum class Color {
+  White,
+  Grey,
+  Black,
+  Red,
+  Orange,
+  Yellow,
+  Green,
+  Blue,
+  Brown,
+  Beige,
+  Pink,
+  Purple
+};
 enum class Windows { None, Grid, Louvered, Fan, Ribbon, Glass };
 enum class Roof { Flat, Pitched, Flared, Dome, Spire };
 enum class Style { Downtown, Industrial, Park, Village, Harbor };
@@ -27,10 +40,10 @@ constexpr std::array<Shape, 8> kAllShapes = {Shape::Box,    Shape::Cylinder, Sha
                                              Shape::Pagoda, Shape::LShape,   Shape::Dome,
                                              Shape::House,  Shape::Tree};
 constexpr std::array<Color, 12> kAllColors = {
-    Color::White, Color::Grey,  Color::Black, Color::Red,   Color::Orange, Color::Yellow,
-    Color::Green, Color::Blue,  Color::Brown, Color::Beige, Color::Pink,   Color::Purple};
-constexpr std::array<Windows, 6> kAllWindows = {Windows::None,   Windows::Grid,   Windows::Louvered,
-                                                Windows::Fan,    Windows::Ribbon, Windows::Glass};
+    Color::White, Color::Grey, Color::Black, Color::Red,   Color::Orange, Color::Yellow,
+    Color::Green, Color::Blue, Color::Brown, Color::Beige, Color::Pink,   Color::Purple};
+constexpr std::array<Windows, 6> kAllWindows = {Windows::None, Windows::Grid,   Windows::Louvered,
+                                                Windows::Fan,  Windows::Ribbon, Windows::Glass};
 constexpr std::array<Roof, 5> kAllRoofs = {Roof::Flat, Roof::Pitched, Roof::Flared, Roof::Dome,
                                            Roof::Spire};
 constexpr std::array<Style, 5> kAllStyles = {Style::Downtown, Style::Industrial, Style::Park,

@@ -22,22 +22,22 @@ inline constexpr const char* kLandmarkTag = "landmark";
 struct Building {
   std::string id;
   Shape shape = Shape::Box;
-  Vec2 center;            // footprint centre, metres
-  Vec2 size;              // [w, d] along the footprint's own axes; a round shape's diameter twice
-  double height = 0;      // total height, roof and crown included
-  double yaw_deg = 0;     // turns the footprint counter-clockwise about its centre
-  Rgb rgb;                // always set: from the file, or from `color`
+  Vec2 center;         // footprint centre, metres
+  Vec2 size;           // [w, d] along the footprint's own axes; a round shape's diameter twice
+  double height = 0;   // total height, roof and crown included
+  double yaw_deg = 0;  // turns the footprint counter-clockwise about its centre
+  Rgb rgb;             // always set: from the file, or from `color`
   Color color = Color::Grey;  // always set: from the file, or the nearest to `rgb`
   Windows windows = Windows::None;
-  std::optional<Roof> roof;   // the shape's default when the file names none; none for a tree
+  std::optional<Roof> roof;  // the shape's default when the file names none; none for a tree
   std::vector<std::string> tags;
   std::string name;
 
   // Shape parameters, read only for the shapes that use them (defaults in DESIGN.md/README).
-  int tiers = 3;             // tiered, pagoda: number of tiers (>= 2)
-  double taper = 0.75;       // tiered, pagoda: each tier's footprint scale against the one below
-  Vec2 cut{0.5, 0.5};        // lshape: the removed +x+y corner as fractions of w and d
-  double roof_height = 0;    // house (pitched roof) and spire roofs: resolved at load
+  int tiers = 3;           // tiered, pagoda: number of tiers (>= 2)
+  double taper = 0.75;     // tiered, pagoda: each tier's footprint scale against the one below
+  Vec2 cut{0.5, 0.5};      // lshape: the removed +x+y corner as fractions of w and d
+  double roof_height = 0;  // house (pitched roof) and spire roofs: resolved at load
 
   Extras extras;
 
@@ -59,8 +59,8 @@ struct World {
   std::string name;
   std::optional<std::uint64_t> seed;
   std::optional<Style> style;
-  Bounds bounds;               // always set: from the file, or the default of DESIGN.md
-  bool bounds_given = false;   // written back only when the file had it
+  Bounds bounds;              // always set: from the file, or the default of DESIGN.md
+  bool bounds_given = false;  // written back only when the file had it
   std::vector<Building> buildings;
   std::vector<Street> streets;
   Extras extras;

@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <map>
 
-#include "worlds/describe.h"
 #include "core/json_reader.h"
 #include "core/text.h"
+#include "worlds/describe.h"
 
 namespace fsd::worlds {
 namespace {
@@ -34,8 +34,8 @@ std::string worldInfoText(const World& w, const std::string& file) {
            (w.seed ? ", seed " + std::to_string(*w.seed) : "") + "\n";
   }
   const Bounds& b = w.bounds;
-  out += "bounds     x [" + fixed(b.min.x) + ", " + fixed(b.max.x) + "]  y [" + fixed(b.min.y) + ", " +
-         fixed(b.max.y) + "]  z [" + fixed(b.min.z) + ", " + fixed(b.max.z) + "] m" +
+  out += "bounds     x [" + fixed(b.min.x) + ", " + fixed(b.max.x) + "]  y [" + fixed(b.min.y) +
+         ", " + fixed(b.max.y) + "]  z [" + fixed(b.min.z) + ", " + fixed(b.max.z) + "] m" +
          (w.bounds_given ? "" : " (default)") + "\n";
   out += "buildings  " + std::to_string(w.buildings.size()) + ", tallest " + fixed(tallest(w)) +
          " m\n";
@@ -51,8 +51,8 @@ std::string worldInfoText(const World& w, const std::string& file) {
   out += "landmarks  " + std::to_string(landmarks) + "\n";
   for (const Building& bd : w.buildings) {
     if (!bd.isLandmark()) continue;
-    out += "  " + bd.id + " at (" + fixed(bd.center.x) + ", " + fixed(bd.center.y) + "): " +
-           describe(bd) + "\n";
+    out += "  " + bd.id + " at (" + fixed(bd.center.x) + ", " + fixed(bd.center.y) +
+           "): " + describe(bd) + "\n";
   }
   return out;
 }

@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "core/files.h"
-#include "worlds/footprint.h"
 #include "core/json_reader.h"
+#include "worlds/footprint.h"
 
 namespace fsd::worlds {
 namespace {
@@ -120,8 +120,8 @@ Building readBuilding(const std::string& source, const Json& v, const std::strin
     if (cut) {
       for (int i = 0; i < 2; ++i) {
         if (!((*cut)[i] > 0 && (*cut)[i] < 1)) {
-          json::failValue(source, json::childPointer(r.pointerOf("cut"), i),
-                          "a fraction in (0, 1)", (*r.get("cut"))[i]);
+          json::failValue(source, json::childPointer(r.pointerOf("cut"), i), "a fraction in (0, 1)",
+                          (*r.get("cut"))[i]);
         }
       }
       b.cut = {(*cut)[0], (*cut)[1]};
@@ -137,12 +137,12 @@ Building readBuilding(const std::string& source, const Json& v, const std::strin
     }
   }
   if (b.shape == Shape::Dome && b.height < b.size.x / 2) {
-    r.failAt("height", "at least the dome's radius (" + json::describe(Json(b.size.x / 2)) +
-                           ") for a dome");
+    r.failAt("height",
+             "at least the dome's radius (" + json::describe(Json(b.size.x / 2)) + ") for a dome");
   }
   if (b.shape == Shape::Tree && b.height < b.size.x) {
-    r.failAt("height", "at least the crown's diameter (" + json::describe(Json(b.size.x)) +
-                           ") for a tree");
+    r.failAt("height",
+             "at least the crown's diameter (" + json::describe(Json(b.size.x)) + ") for a tree");
   }
   b.extras = r.finish();
   return b;
@@ -168,10 +168,10 @@ Bounds readBounds(const std::string& source, const Json& v, const std::string& p
   const auto hi = r.numbers("max", 3);
   for (int i = 0; i < 3; ++i) {
     if (!(hi[i] > lo[i])) {
-      json::failValue(source, json::childPointer(r.pointerOf("max"), i),
-                      "a number above min[" + std::to_string(i) + "] (" +
-                          json::describe(Json(lo[i])) + ")",
-                      (*r.get("max"))[i]);
+      json::failValue(
+          source, json::childPointer(r.pointerOf("max"), i),
+          "a number above min[" + std::to_string(i) + "] (" + json::describe(Json(lo[i])) + ")",
+          (*r.get("max"))[i]);
     }
   }
   if (lo[2] > 0) {
@@ -182,7 +182,9 @@ Bounds readBounds(const std::string& source, const Json& v, const std::string& p
   return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
 }
 
-std::string fmt(double v) { return json::describe(Json(v)); }
+std::string fmt(double v) {
+  return json::describe(Json(v));
+}
 
 }  // namespace
 
@@ -196,7 +198,8 @@ World parseWorld(const std::string& text, const std::string& label) {
   World w;
   w.name = r.optionalString("name").value_or("");
   if (const Json* seed = r.get("seed")) {
-    if (!seed->is_number_unsigned() && !(seed->is_number_integer() && seed->get<long long>() >= 0)) {
+    if (!seed->is_number_unsigned() &&
+        !(seed->is_number_integer() && seed->get<long long>() >= 0)) {
       json::failValue(label, "/seed", "a non-negative integer", *seed);
     }
     w.seed = seed->get<std::uint64_t>();
@@ -205,7 +208,8 @@ World parseWorld(const std::string& text, const std::string& label) {
       "style", [](const std::string& s) { return parseStyle(s); }, styleWords());
 
   const Json& buildings = r.require("buildings", "an array of buildings");
-  if (!buildings.is_array()) json::failValue(label, "/buildings", "an array of buildings", buildings);
+  if (!buildings.is_array())
+    json::failValue(label, "/buildings", "an array of buildings", buildings);
   for (std::size_t i = 0; i < buildings.size(); ++i) {
     w.buildings.push_back(readBuilding(label, buildings[i], json::childPointer("/buildings", i)));
   }
@@ -226,7 +230,9 @@ World parseWorld(const std::string& text, const std::string& label) {
   return w;
 }
 
-World loadWorld(const std::string& path) { return parseWorld(readTextFile(path), path); }
+World loadWorld(const std::string& path) {
+  return parseWorld(readTextFile(path), path);
+}
 
 void validateWorld(const World& w, const std::string& label) {
   std::map<std::string, std::size_t> ids;
@@ -276,8 +282,8 @@ void validateWorld(const World& w, const std::string& label) {
         const std::size_t first = std::min(i, j), second = std::max(i, j);
         throw Error(label + ": /buildings/" + std::to_string(second) +
                     ": expected a footprint clear of every other building, got one overlapping "
-                    "/buildings/" + std::to_string(first) + " (\"" + w.buildings[first].id +
-                    "\")");
+                    "/buildings/" +
+                    std::to_string(first) + " (\"" + w.buildings[first].id + "\")");
       }
     }
   }
@@ -285,8 +291,12 @@ void validateWorld(const World& w, const std::string& label) {
 
 namespace {
 
-Json vec2(Vec2 v) { return Json::array({v.x, v.y}); }
-Json vec3(Vec3 v) { return Json::array({v.x, v.y, v.z}); }
+Json vec2(Vec2 v) {
+  return Json::array({v.x, v.y});
+}
+Json vec3(Vec3 v) {
+  return Json::array({v.x, v.y, v.z});
+}
 
 Json buildingJson(const Building& b) {
   Json o;
@@ -340,6 +350,8 @@ std::string worldToJson(const World& w) {
   return json::dumpReadable(doc);
 }
 
-void saveWorld(const World& w, const std::string& path) { writeFileAtomic(path, worldToJson(w)); }
+void saveWorld(const World& w, const std::string& path) {
+  writeFileAtomic(path, worldToJson(w));
+}
 
 }  // namespace fsd::worlds

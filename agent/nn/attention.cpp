@@ -75,7 +75,7 @@ Mat<T> MultiHeadAttention<T>::backward(const Mat<T>& dy) {
   const int heads = config_.heads, dh = config_.dim / heads;
   const T scale = T(1) / std::sqrt(T(dh));
   Mat<T> dQ(Q_.rows(), Q_.cols()), dK = Mat<T>::Zero(K_.rows(), K_.cols()),
-      dV = Mat<T>::Zero(V_.rows(), V_.cols());
+                                   dV = Mat<T>::Zero(V_.rows(), V_.cols());
   for (int s = 0; s < lq_.samples(); ++s)
     for (int h = 0; h < heads; ++h) {
       const Mat<T>& P = probs_[std::size_t(s) * heads + h];

@@ -17,9 +17,9 @@ template <typename T>
 class MultiHeadAttention {
  public:
   struct Config {
-    int dim = 256;         // query width and output width
-    int heads = 4;         // dim must be a multiple of heads
-    int contextDim = 0;    // width of keys/values' input (cross-attention); 0 = dim
+    int dim = 256;       // query width and output width
+    int heads = 4;       // dim must be a multiple of heads
+    int contextDim = 0;  // width of keys/values' input (cross-attention); 0 = dim
     bool bias = true;
   };
   MultiHeadAttention() = default;
@@ -65,7 +65,8 @@ void maskedColumnSoftmax(Eigen::MatrixBase<Derived>& scores, const KeyMask& mask
     }
     T sum = 0;
     for (Eigen::Index r = 0; r < scores.rows(); ++r) {
-      const T e = (mask.empty() || mask[std::size_t(keyOffset + r)]) ? std::exp(scores(r, c) - best) : T(0);
+      const T e =
+          (mask.empty() || mask[std::size_t(keyOffset + r)]) ? std::exp(scores(r, c) - best) : T(0);
       scores(r, c) = e;
       sum += e;
     }

@@ -190,11 +190,15 @@ typename DiT<T>::Grads DiT<T>::backward(const Mat<T>& dy) {
   for (std::size_t b = blocks.size(); b-- > 0;) {
     auto bg = blocks[b].backward(dh);
     dh = std::move(bg.dx);
-    if (dcond.size() == 0) dcond = bg.dcond;
-    else dcond += bg.dcond;
+    if (dcond.size() == 0)
+      dcond = bg.dcond;
+    else
+      dcond += bg.dcond;
     if (bg.dcontext.size() > 0) {
-      if (g.dcontext.size() == 0) g.dcontext = bg.dcontext;
-      else g.dcontext += bg.dcontext;
+      if (g.dcontext.size() == 0)
+        g.dcontext = bg.dcontext;
+      else
+        g.dcontext += bg.dcontext;
     }
   }
   tMlp0.backward(tAct_.backward(tMlp2.backward(dcond)));

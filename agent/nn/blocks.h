@@ -79,9 +79,9 @@ class DiT {
  public:
   struct Config {
     int dim = 256, heads = 4, blocks = 6, mlpHidden = 1024;
-    int contextDim = 0;   // 0 = dim
-    int freqDim = 256;    // width of the sinusoidal step embedding
-    int outDim = 0;       // 0: no final layer, the output is the last block's tokens
+    int contextDim = 0;  // 0 = dim
+    int freqDim = 256;   // width of the sinusoidal step embedding
+    int outDim = 0;      // 0: no final layer, the output is the last block's tokens
     bool crossFirst = true;
   };
   DiT() = default;

@@ -43,7 +43,9 @@ Vec<float> biasStacked(const std::vector<const Linear<float>*>& ls) {
   return b;
 }
 
-void gelu(Eigen::Ref<Mat<float>> x) { Activation<float>(ActivationKind::Gelu).apply(x); }
+void gelu(Eigen::Ref<Mat<float>> x) {
+  Activation<float>(ActivationKind::Gelu).apply(x);
+}
 
 }  // namespace
 
@@ -119,21 +121,26 @@ DiTInference::DiTInference(const DiT<float>& model, const std::vector<float>& st
 
 DiTInference::Weights DiTInference::prepare(const RMat<float>& w) const {
   Weights out;
-  if (config_.bf16) out.bf16 = packWeightsBf16(w.data(), int(w.rows()), int(w.cols()));
-  else out.f32 = packWeights(w.data(), int(w.rows()), int(w.cols()));
+  if (config_.bf16)
+    out.bf16 = packWeightsBf16(w.data(), int(w.rows()), int(w.cols()));
+  else
+    out.f32 = packWeights(w.data(), int(w.rows()), int(w.cols()));
   return out;
 }
 
 void DiTInference::product(const Weights& w, const float* x, long ldx, int n, float* y, long ldy) {
-  if (config_.bf16) packedGemmBf16(w.bf16, x, ldx, n, y, ldy, false, scratch_.data());
-  else packedGemm(w.f32, x, ldx, n, y, ldy, false);
+  if (config_.bf16)
+    packedGemmBf16(w.bf16, x, ldx, n, y, ldy, false, scratch_.data());
+  else
+    packedGemm(w.f32, x, ldx, n, y, ldy, false);
 }
 
 void DiTInference::setContext(const ConstRef<float>& context, const KeyMask& mask) {
   const int n = int(context.cols());
   if (n > config_.maxContextTokens || context.rows() != contextDim_)
-    throw std::runtime_error("DiT inference: context of " + std::to_string(n) + " tokens of width " +
-                             std::to_string(context.rows()) + " does not fit the configuration");
+    throw std::runtime_error("DiT inference: context of " + std::to_string(n) +
+                             " tokens of width " + std::to_string(context.rows()) +
+                             " does not fit the configuration");
   if (!mask.empty() && int(mask.size()) != n)
     throw std::runtime_error("DiT inference: context mask size differs from the context");
   contextTokens_ = n;
@@ -206,12 +213,13 @@ void DiTInference::attendSelf(Block& b, int n, int q0, int nq) {
     const auto Qh = q_.block(h * dh, q0, dh, nq);
     s_.topLeftCorner(n, nq).noalias() = (Kh.transpose().lazyProduct(Qh)) * scale;
     softmaxColumns(s_, n, nq, nullptr);
-    smallGemm(q_.data() + 2 * dim_ + h * dh, q_.outerStride(), dh, n, s_.data(), s_.outerStride(), nq,
-              o_.data() + h * dh, o_.outerStride(), false);
+    smallGemm(q_.data() + 2 * dim_ + h * dh, q_.outerStride(), dh, n, s_.data(), s_.outerStride(),
+              nq, o_.data() + h * dh, o_.outerStride(), false);
   }
 }
 
-void DiTInference::run(int k, const ConstRef<float>& tokens, int outBegin, Eigen::Ref<Mat<float>> out) {
+void DiTInference::run(int k, const ConstRef<float>& tokens, int outBegin,
+                       Eigen::Ref<Mat<float>> out) {
   const int n = int(tokens.cols());
   if (k < 0 || k >= passes()) throw std::runtime_error("DiT inference: no such denoising pass");
   if (n > config_.maxTokens || tokens.rows() != dim_ || outBegin < 0 || outBegin >= n)
@@ -252,7 +260,8 @@ void DiTInference::run(int k, const ConstRef<float>& tokens, int outBegin, Eigen
   }
   const float* fm = finalModulation_.col(k).data();
   normModulate(outBegin, no, fm, fm + d);
-  packedGemm(finalW_, a_.col(outBegin).data(), a_.outerStride(), no, f_.data(), f_.outerStride(), false);
+  packedGemm(finalW_, a_.col(outBegin).data(), a_.outerStride(), no, f_.data(), f_.outerStride(),
+             false);
   out = f_.leftCols(no).colwise() + finalB_;
 }
 

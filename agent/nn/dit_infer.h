@@ -16,8 +16,8 @@ namespace fsd::nn {
 class DiTInference {
  public:
   struct Config {
-    int maxTokens = 64;           // state/action/history tokens per pass
-    int maxContextTokens = 256;   // vision-language tokens
+    int maxTokens = 64;          // state/action/history tokens per pass
+    int maxContextTokens = 256;  // vision-language tokens
     // Reduced precision: bfloat16 weights and activations in the weight products (float
     // accumulation, attention and norms in float). Off by default: exact float32 is the
     // reference, and bf16 is used only with its measured error (bench nn) in view.

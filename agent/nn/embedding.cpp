@@ -23,8 +23,8 @@ Mat<T> TokenEmbedding<T>::forward(const std::vector<int>& ids) {
   Mat<T> y(weight.value.cols(), Eigen::Index(ids.size()));
   for (std::size_t j = 0; j < ids.size(); ++j) {
     if (ids[j] < 0 || ids[j] >= vocab)
-      throw std::runtime_error("token id " + std::to_string(ids[j]) + " outside the vocabulary of " +
-                               std::to_string(vocab));
+      throw std::runtime_error("token id " + std::to_string(ids[j]) +
+                               " outside the vocabulary of " + std::to_string(vocab));
     y.col(Eigen::Index(j)) = weight.value.row(ids[j]).transpose();
   }
   return y;
@@ -139,7 +139,8 @@ Mat<T> PatchEmbedding<T>::im2col(const Mat<T>& images) const {
       int r = 0;
       for (int ch = 0; ch < c; ++ch)
         for (int y = 0; y < p; ++y)
-          for (int x = 0; x < p; ++x) col(r++) = images(Eigen::Index(ch) * h * w + (py + y) * w + px + x, s);
+          for (int x = 0; x < p; ++x)
+            col(r++) = images(Eigen::Index(ch) * h * w + (py + y) * w + px + x, s);
     }
   return cols;
 }
@@ -171,7 +172,8 @@ Mat<T> PatchEmbedding<T>::backward(const Mat<T>& dy) {
       int r = 0;
       for (int ch = 0; ch < c; ++ch)
         for (int y = 0; y < p; ++y)
-          for (int x = 0; x < p; ++x) dimg(Eigen::Index(ch) * h * w + (py + y) * w + px + x, s) += col(r++);
+          for (int x = 0; x < p; ++x)
+            dimg(Eigen::Index(ch) * h * w + (py + y) * w + px + x, s) += col(r++);
     }
   return dimg;
 }
@@ -182,11 +184,11 @@ void PatchEmbedding<T>::addParams(const std::string& prefix, ParamList<T>& out) 
   out.push_back({joinName(prefix, "bias"), &bias});
 }
 
-#define FSD_NN_INSTANTIATE(T)                                                               \
-  template class TokenEmbedding<T>;                                                         \
-  template class PositionEmbedding<T>;                                                      \
-  template class PatchEmbedding<T>;                                                         \
-  template Mat<T> sinusoidalEmbedding<T>(const std::vector<T>&, int, double);               \
+#define FSD_NN_INSTANTIATE(T)                                                                  \
+  template class TokenEmbedding<T>;                                                            \
+  template class PositionEmbedding<T>;                                                         \
+  template class PatchEmbedding<T>;                                                            \
+  template Mat<T> sinusoidalEmbedding<T>(const std::vector<T>&, int, double);                  \
   template std::vector<T> sinusoidalEmbeddingBackward<T>(const std::vector<T>&, const Mat<T>&, \
                                                          double);
 FSD_NN_INSTANTIATE(float)

@@ -66,7 +66,9 @@ class PatchEmbedding {
   PatchEmbedding() = default;
   explicit PatchEmbedding(const Config& config);
   void init(Rng& rng);
-  int patchesPerImage() const { return (config_.height / config_.patch) * (config_.width / config_.patch); }
+  int patchesPerImage() const {
+    return (config_.height / config_.patch) * (config_.width / config_.patch);
+  }
   Mat<T> forward(const Mat<T>& images);
   Mat<T> backward(const Mat<T>& dy);  // returns d loss / d images
   void addParams(const std::string& prefix, ParamList<T>& out);

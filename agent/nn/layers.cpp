@@ -96,7 +96,8 @@ void Linear<T>::mergeLora() {
 // ---------------------------------------------------------------- LayerNorm
 
 template <typename T>
-LayerNorm<T>::LayerNorm(int dim, bool affine, double eps) : dim_(dim), affine_(affine), eps_(T(eps)) {
+LayerNorm<T>::LayerNorm(int dim, bool affine, double eps)
+    : dim_(dim), affine_(affine), eps_(T(eps)) {
   if (affine) {
     weight.resize({dim});
     weight.value.setOnes();
@@ -187,8 +188,8 @@ Mat<T> Activation<T>::backward(const Mat<T>& dy) const {
   switch (kind_) {
     case ActivationKind::Gelu: {
       const auto t = (T(kGeluC) * (x + T(kGeluA) * x.cube())).tanh().eval();
-      d.array() = T(0.5) * (T(1) + t) +
-                  T(0.5) * x * (T(1) - t.square()) * T(kGeluC) * (T(1) + T(3 * kGeluA) * x.square());
+      d.array() = T(0.5) * (T(1) + t) + T(0.5) * x * (T(1) - t.square()) * T(kGeluC) *
+                                            (T(1) + T(3 * kGeluA) * x.square());
       break;
     }
     case ActivationKind::Silu: {
@@ -263,7 +264,8 @@ typename Modulation<T>::Grads Modulation<T>::backward(const Mat<T>& dy) const {
 // ---------------------------------------------------------------- Mlp
 
 template <typename T>
-Mlp<T>::Mlp(int dim, int hidden, ActivationKind kind) : fc1(dim, hidden), fc2(hidden, dim), act(kind) {}
+Mlp<T>::Mlp(int dim, int hidden, ActivationKind kind)
+    : fc1(dim, hidden), fc2(hidden, dim), act(kind) {}
 
 template <typename T>
 void Mlp<T>::init(Rng& rng) {
@@ -293,12 +295,12 @@ void Mlp<T>::addLinears(const std::string& prefix, LinearList<T>& out) {
   out.push_back({joinName(prefix, "fc2"), &fc2});
 }
 
-#define FSD_NN_INSTANTIATE(T)      \
-  template class Linear<T>;        \
-  template class LayerNorm<T>;     \
-  template class Activation<T>;    \
-  template class Dropout<T>;       \
-  template class Modulation<T>;    \
+#define FSD_NN_INSTANTIATE(T)   \
+  template class Linear<T>;     \
+  template class LayerNorm<T>;  \
+  template class Activation<T>; \
+  template class Dropout<T>;    \
+  template class Modulation<T>; \
   template class Mlp<T>;
 FSD_NN_INSTANTIATE(float)
 FSD_NN_INSTANTIATE(double)

@@ -16,7 +16,8 @@ struct Parameter {
   std::vector<std::int64_t> shape;  // PyTorch's shape, e.g. [out, in]
   RMat<T> value;                    // shape[0] x (product of the rest); [n x 1] for a vector
   RMat<T> grad;                     // same size; accumulated by backward passes
-  bool frozen = false;  // frozen: no gradient accumulated, no optimiser step (inputs still get theirs)
+  bool frozen =
+      false;  // frozen: no gradient accumulated, no optimiser step (inputs still get theirs)
 
   void resize(std::vector<std::int64_t> newShape) {
     shape = std::move(newShape);

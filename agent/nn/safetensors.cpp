@@ -51,8 +51,8 @@ std::string encodeSafetensors(const SafetensorsData& data) {
     std::int64_t n = 1;
     for (auto d : t.shape) n *= d;
     if (std::int64_t(t.bytes.size()) != n * size)
-      throw Error("tensor " + t.name + ": " + std::to_string(t.bytes.size()) +
-                  " bytes for shape " + shapeText(t.shape));
+      throw Error("tensor " + t.name + ": " + std::to_string(t.bytes.size()) + " bytes for shape " +
+                  shapeText(t.shape));
     order.push_back(&t);
   }
   std::stable_sort(order.begin(), order.end(), [](const TensorRecord* a, const TensorRecord* b) {
@@ -73,9 +73,7 @@ std::string encodeSafetensors(const SafetensorsData& data) {
     if (header.contains(t->name)) throw Error("tensor " + t->name + ": named twice");
     const std::uint64_t begin = offset;
     offset += t->bytes.size();
-    header[t->name] = {{"dtype", t->dtype},
-                       {"shape", t->shape},
-                       {"data_offsets", {begin, offset}}};
+    header[t->name] = {{"dtype", t->dtype}, {"shape", t->shape}, {"data_offsets", {begin, offset}}};
   }
   std::string text;
   try {
@@ -117,15 +115,16 @@ json::Json parseHeader(const std::string& text, const std::string& file) {
     std::string what = e.what();
     const auto colon = what.find(": ");
     if (colon != std::string::npos) what = what.substr(colon + 2);
-    throw Error(file + ": corrupt header at byte " + std::to_string(8 + std::max<std::size_t>(
-                                                                            e.byte, 1) - 1) +
-                ": " + what);
+    throw Error(file + ": corrupt header at byte " +
+                std::to_string(8 + std::max<std::size_t>(e.byte, 1) - 1) + ": " + what);
   } catch (const json::Json::exception& e) {
     throw Error(file + ": corrupt header: " + e.what());
   }
 }
 
-bool isCount(const json::Json& v) { return v.is_number_unsigned(); }
+bool isCount(const json::Json& v) {
+  return v.is_number_unsigned();
+}
 
 }  // namespace
 
@@ -166,10 +165,14 @@ SafetensorsData decodeSafetensors(const std::string& bytes, const std::string& f
     t.name = name;
     const json::Json *dtype = nullptr, *shape = nullptr, *offsets = nullptr;
     for (const auto& [k, f] : v.items()) {
-      if (k == "dtype") dtype = &f;
-      else if (k == "shape") shape = &f;
-      else if (k == "data_offsets") offsets = &f;
-      else throw Error(where + "unknown field \"" + k + "\"");
+      if (k == "dtype")
+        dtype = &f;
+      else if (k == "shape")
+        shape = &f;
+      else if (k == "data_offsets")
+        offsets = &f;
+      else
+        throw Error(where + "unknown field \"" + k + "\"");
     }
     if (!dtype || !dtype->is_string()) throw Error(where + "expected a string dtype");
     if (!shape || !shape->is_array()) throw Error(where + "expected a shape array");
@@ -193,8 +196,8 @@ SafetensorsData decodeSafetensors(const std::string& bytes, const std::string& f
       throw Error(where + "data_offsets [" + std::to_string(b) + ", " + std::to_string(e) +
                   "] do not hold shape " + shapeText(t.shape) + " of " + t.dtype);
     if (e > dataSize)
-      throw Error(file + ": truncated: tensor \"" + name + "\" ends at byte " +
-                  std::to_string(e) + " of a " + std::to_string(dataSize) + "-byte data section");
+      throw Error(file + ": truncated: tensor \"" + name + "\" ends at byte " + std::to_string(e) +
+                  " of a " + std::to_string(dataSize) + "-byte data section");
     spans.push_back({b, e, data.tensors.size()});
     data.tensors.push_back(std::move(t));
   }

@@ -60,7 +60,8 @@ template <typename T>
 Mat<T> meanPool(const Mat<T>& x, const Layout& layout) {
   Mat<T> y = Mat<T>::Zero(x.rows(), layout.samples());
   for (int s = 0; s < layout.samples(); ++s)
-    if (layout.length(s) > 0) y.col(s) = x.middleCols(layout.begin(s), layout.length(s)).rowwise().mean();
+    if (layout.length(s) > 0)
+      y.col(s) = x.middleCols(layout.begin(s), layout.length(s)).rowwise().mean();
   return y;
 }
 
@@ -72,14 +73,14 @@ Mat<T> meanPoolBackward(const Mat<T>& dy, const Layout& layout) {
   return dx;
 }
 
-#define FSD_NN_INSTANTIATE(T)                                                                     \
-  template Mat<T> concatTokens<T>(const Mat<T>&, const Layout&, const Mat<T>&, const Layout&,     \
-                                  Layout*);                                                       \
-  template void concatTokensBackward<T>(const Mat<T>&, const Layout&, const Layout&, Mat<T>&,     \
-                                        Mat<T>&);                                                 \
-  template Mat<T> sliceTokens<T>(const Mat<T>&, const Layout&, int, int, Layout*);                \
-  template Mat<T> sliceTokensBackward<T>(const Mat<T>&, const Layout&, int, int);                 \
-  template Mat<T> meanPool<T>(const Mat<T>&, const Layout&);                                      \
+#define FSD_NN_INSTANTIATE(T)                                                                 \
+  template Mat<T> concatTokens<T>(const Mat<T>&, const Layout&, const Mat<T>&, const Layout&, \
+                                  Layout*);                                                   \
+  template void concatTokensBackward<T>(const Mat<T>&, const Layout&, const Layout&, Mat<T>&, \
+                                        Mat<T>&);                                             \
+  template Mat<T> sliceTokens<T>(const Mat<T>&, const Layout&, int, int, Layout*);            \
+  template Mat<T> sliceTokensBackward<T>(const Mat<T>&, const Layout&, int, int);             \
+  template Mat<T> meanPool<T>(const Mat<T>&, const Layout&);                                  \
   template Mat<T> meanPoolBackward<T>(const Mat<T>&, const Layout&);
 FSD_NN_INSTANTIATE(float)
 FSD_NN_INSTANTIATE(double)

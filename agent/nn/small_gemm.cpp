@@ -46,7 +46,8 @@ template <int R>
 void kernelColumns(const float* A, long lda, int depth, const float* X, long ldx, int n, float* Y,
                    long ldy, bool accumulate) {
   int t = 0;
-  for (; t + 6 <= n; t += 6) kernel<R, 6>(A, lda, depth, X + t * ldx, ldx, Y + t * ldy, ldy, accumulate);
+  for (; t + 6 <= n; t += 6)
+    kernel<R, 6>(A, lda, depth, X + t * ldx, ldx, Y + t * ldy, ldy, accumulate);
   switch (n - t) {
     case 5: kernel<R, 5>(A, lda, depth, X + t * ldx, ldx, Y + t * ldy, ldy, accumulate); break;
     case 4: kernel<R, 4>(A, lda, depth, X + t * ldx, ldx, Y + t * ldy, ldy, accumulate); break;
@@ -62,7 +63,8 @@ void kernelColumns(const float* A, long lda, int depth, const float* X, long ldx
 void smallGemm(const float* A, long lda, int rows, int depth, const float* X, long ldx, int n,
                float* Y, long ldy, bool accumulate) {
   int r = 0;
-  for (; r + 64 <= rows; r += 64) kernelColumns<4>(A + r, lda, depth, X, ldx, n, Y + r, ldy, accumulate);
+  for (; r + 64 <= rows; r += 64)
+    kernelColumns<4>(A + r, lda, depth, X, ldx, n, Y + r, ldy, accumulate);
   if (r + 32 <= rows) {
     kernelColumns<2>(A + r, lda, depth, X, ldx, n, Y + r, ldy, accumulate);
     r += 32;
@@ -88,8 +90,8 @@ PackedWeights packWeights(const float* w, int rows, int cols) {
   p.panels.assign(std::size_t(panels) * std::size_t(cols) * 64, 0.0f);
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < cols; ++c)
-      p.panels[(std::size_t(r / 64) * std::size_t(cols) + std::size_t(c)) * 64 + std::size_t(r % 64)] =
-          w[std::size_t(r) * std::size_t(cols) + std::size_t(c)];
+      p.panels[(std::size_t(r / 64) * std::size_t(cols) + std::size_t(c)) * 64 +
+               std::size_t(r % 64)] = w[std::size_t(r) * std::size_t(cols) + std::size_t(c)];
   return p;
 }
 
@@ -168,7 +170,8 @@ PackedWeightsBf16 packWeightsBf16(const float* w, int rows, int cols) {
     for (int c = 0; c < cols; ++c) {
       const std::size_t at = (std::size_t(r / 64) * std::size_t(pairs) + std::size_t(c / 2)) * 64 +
                              std::size_t(r % 64);
-      p.panels[at] |= toBf16(w[std::size_t(r) * std::size_t(cols) + std::size_t(c)]) << (16 * (c % 2));
+      p.panels[at] |= toBf16(w[std::size_t(r) * std::size_t(cols) + std::size_t(c)])
+                      << (16 * (c % 2));
     }
   return p;
 }
@@ -191,7 +194,8 @@ void packedGemmBf16(const PackedWeightsBf16& W, const float* X, long ldx, int n,
     float* Yp = Y + 64 * panel;
     int t = 0;
     for (; t + 6 <= n; t += 6)
-      kernelBf16<6>(A, pairs, scratch + std::size_t(t) * pairs, pairs, Yp + t * ldy, ldy, rows, accumulate);
+      kernelBf16<6>(A, pairs, scratch + std::size_t(t) * pairs, pairs, Yp + t * ldy, ldy, rows,
+                    accumulate);
     const std::uint32_t* Xr = scratch + std::size_t(t) * pairs;
     float* Yr = Yp + t * ldy;
     switch (n - t) {
@@ -215,7 +219,8 @@ void packedGemmBf16(const PackedWeightsBf16& W, const float* X, long ldx, int n,
     for (int r = 0; r < W.rows; ++r) {
       float s = 0;
       for (int p = 0; p < pairs; ++p) {
-        const std::uint32_t w = W.panels[(std::size_t(r / 64) * pairs + p) * 64 + std::size_t(r % 64)];
+        const std::uint32_t w =
+            W.panels[(std::size_t(r / 64) * pairs + p) * 64 + std::size_t(r % 64)];
         const std::uint32_t x = scratch[std::size_t(t) * pairs + p];
         s += bf(w & 0xFFFFu) * bf(x & 0xFFFFu) + bf(w >> 16) * bf(x >> 16);
       }

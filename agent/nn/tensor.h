@@ -3,14 +3,14 @@
 // different lengths are per-sample blocks of columns described by a Layout.
 #pragma once
 
-#include "core/random.h"
-
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
 #include <vector>
+
+#include "core/random.h"
 
 namespace fsd::nn {
 

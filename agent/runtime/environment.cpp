@@ -38,14 +38,20 @@ const cv::Mat& Environment::frame(const worlds::Pose& pose) {
   return render_->frame;
 }
 
-const cv::Mat& Environment::frame() { return frame(sim_->pose()); }
+const cv::Mat& Environment::frame() {
+  return frame(sim_->pose());
+}
 
 sim::DepthImage Environment::depth(const worlds::Pose& pose) const {
   return sim_->castDepthImage(pose, config_.camera);
 }
 
-sim::DepthImage Environment::depth() const { return depth(sim_->pose()); }
+sim::DepthImage Environment::depth() const {
+  return depth(sim_->pose());
+}
 
-bool Environment::rendererStarted() const { return render_ != nullptr; }
+bool Environment::rendererStarted() const {
+  return render_ != nullptr;
+}
 
 }  // namespace fsd::agent

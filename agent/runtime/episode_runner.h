@@ -26,7 +26,7 @@ struct StepView {
 };
 
 struct RunResult {
-  std::vector<sim::StepRecord> steps;  // step 0 first
+  std::vector<sim::StepRecord> steps;            // step 0 first
   sim::EndReason reason = sim::EndReason::None;  // None: the policy fell silent first
   bool policy_silent = false;
 };

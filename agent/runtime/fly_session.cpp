@@ -5,18 +5,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <istream>
+#include <opencv2/core.hpp>
 #include <ostream>
 #include <sstream>
 
-#include <opencv2/core.hpp>
-
 #include "agent/runtime/scenario.h"
+#include "core/error.h"
+#include "core/text.h"
 #include "render/image_io.h"
 #include "render/top_down_map.h"
 #include "worlds/describe.h"
-#include "core/error.h"
 #include "worlds/geometry.h"
-#include "core/text.h"
 
 namespace fsd::agent {
 namespace {
@@ -58,8 +57,8 @@ sim::FilePose defaultFlyStart(const worlds::World& world) {
 
 bool flyKeyAction(const std::string& word, sim::Action* action) {
   static const std::pair<const char*, sim::Action> keys[] = {
-      {"w", sim::Action::Forward3},  {"W", sim::Action::Forward9}, {"e", sim::Action::Forward6},
-      {"a", sim::Action::TurnLeft},  {"d", sim::Action::TurnRight}, {"r", sim::Action::Ascend},
+      {"w", sim::Action::Forward3}, {"W", sim::Action::Forward9},  {"e", sim::Action::Forward6},
+      {"a", sim::Action::TurnLeft}, {"d", sim::Action::TurnRight}, {"r", sim::Action::Ascend},
       {"f", sim::Action::Descend}};
   for (const auto& [key, a] : keys) {
     if (word == key) {
@@ -67,7 +66,7 @@ bool flyKeyAction(const std::string& word, sim::Action* action) {
       return true;
     }
   }
-  if (const auto a = sim::actionFromName(word)) {
+  if (const auto a = sim::parseAction(word)) {
     *action = *a;
     return true;
   }
@@ -111,7 +110,7 @@ std::string FlySession::banner() {
 
 std::string FlySession::moveReport(const sim::StepRecord& r) const {
   std::string out = "step " + std::to_string(r.step) +
-                    (r.action ? std::string(" ") + sim::actionName(*r.action) : std::string()) +
+                    (r.action ? std::string(" ") + sim::toString(*r.action) : std::string()) +
                     ": " + fmtPos(r.position) + " yaw " + fixed(r.yaw_deg) + ", altitude " +
                     fixed(r.altitude_m) + " m, clearance " +
                     (r.clearance_m ? fixed(*r.clearance_m) + " m" : std::string("-")) + "\n";
@@ -121,8 +120,7 @@ std::string FlySession::moveReport(const sim::StepRecord& r) const {
            (b ? b->id + " (" + worlds::describe(*b) + ")" : std::string("the ground")) + " at " +
            fmtPos(r.contact->point) + "; the flight has ended (undo to go back)\n";
   } else if (r.done) {
-    out += std::string("the flight has ended: ") + sim::endReasonName(r.reason) +
-           " (undo to go back)\n";
+    out += std::string("the flight has ended: ") + sim::toString(r.reason) + " (undo to go back)\n";
   } else if (r.clearance_m && *r.clearance_m < config_.clearance_warning_m) {
     out += "warning: clearance " + fixed(*r.clearance_m) + " m, under " +
            fixed(config_.clearance_warning_m) + " m\n";
@@ -153,7 +151,7 @@ std::string FlySession::statusText() const {
            compass(b.center.x - r.position.x, b.center.y - r.position.y) + ": " +
            worlds::describe(b) + "\n";
   }
-  if (r.done) out += std::string("the flight has ended: ") + sim::endReasonName(r.reason) + "\n";
+  if (r.done) out += std::string("the flight has ended: ") + sim::toString(r.reason) + "\n";
   return out;
 }
 
@@ -181,7 +179,7 @@ std::string FlySession::handle(const std::string& raw, bool* quit) {
       if (!arg.empty()) return "error: '" + cmd + "' takes no argument\n";
       sim::Simulator& s = env_.sim();
       if (s.done()) {
-        return "the flight has ended (" + std::string(sim::endReasonName(s.last().reason)) +
+        return "the flight has ended (" + std::string(sim::toString(s.last().reason)) +
                "); undo to go back, or quit\n";
       }
       actions_.push_back(action);
@@ -198,7 +196,7 @@ std::string FlySession::handle(const std::string& raw, bool* quit) {
       const sim::Action undone = actions_.back();
       actions_.pop_back();
       replay();
-      return std::string("undid ") + sim::actionName(undone) + "; " + moveReport(env_.sim().last());
+      return std::string("undid ") + sim::toString(undone) + "; " + moveReport(env_.sim().last());
     }
     if (cmd == "snap") {
       const std::string path = picturePath("snap");

@@ -47,11 +47,11 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
         recorder.onStep(v);
         if (!options.progress) return;
         const sim::StepRecord& r = v.record;
-        options.progress("step " + std::to_string(r.step) + "/" + std::to_string(max_steps) +
-                         " " + (r.action ? sim::actionName(*r.action) : "start") + " (" +
+        options.progress("step " + std::to_string(r.step) + "/" + std::to_string(max_steps) + " " +
+                         (r.action ? sim::toString(*r.action) : "start") + " (" +
                          fixed(r.position.x) + ", " + fixed(r.position.y) + ", " +
                          fixed(r.position.z) + ")" +
-                         (r.done ? std::string(" ") + sim::endReasonName(r.reason) : ""));
+                         (r.done ? std::string(" ") + sim::toString(r.reason) : ""));
       });
 
   RunDump dump = recorder.finish(result, episode, env.world());
@@ -70,7 +70,7 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
     how = "collision with " +
           (b ? b->id + " (" + worlds::describe(*b) + ")" : std::string("the ground"));
   } else {
-    how = std::string("ended by ") + sim::endReasonName(result.reason);
+    how = std::string("ended by ") + sim::toString(result.reason);
   }
   report.summary = std::to_string(report.steps) + " steps, " + how + "; dump in " + options.out_dir;
   if (report.metrics) {

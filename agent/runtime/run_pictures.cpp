@@ -7,7 +7,9 @@
 namespace fsd::agent {
 namespace {
 
-worlds::Vec2 xy(const worlds::Vec3& p) { return {p.x, p.y}; }
+worlds::Vec2 xy(const worlds::Vec3& p) {
+  return {p.x, p.y};
+}
 
 }  // namespace
 
@@ -44,7 +46,7 @@ cv::Mat drawRunMontage(const sim::Episode& episode, const std::vector<sim::StepR
     const sim::StepRecord& r = steps[step];
     render::MontageCaption cap;
     cap.step = step;
-    cap.action = r.action ? sim::actionName(*r.action) : "";
+    cap.action = r.action ? sim::toString(*r.action) : "";
     for (const sim::Clause& c : episode.clauses) {
       if (c.first + 1 == step) cap.note = c.text;
     }
@@ -52,7 +54,7 @@ cv::Mat drawRunMontage(const sim::Episode& episode, const std::vector<sim::StepR
     const bool saysItself =
         r.reason == sim::EndReason::Collision || r.reason == sim::EndReason::Stop;
     if (step == last && r.done && !saysItself && cap.note.empty()) {
-      cap.note = sim::endReasonName(r.reason);
+      cap.note = sim::toString(r.reason);
     }
     tiles.push_back(frames[step]);
     captions.push_back(cap);

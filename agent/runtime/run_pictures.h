@@ -3,9 +3,8 @@
 // montage of the paper's Figure 4 layout.
 #pragma once
 
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "sim/episode.h"
 #include "sim/step_record.h"

@@ -2,16 +2,15 @@
 
 #include <cstdio>
 #include <filesystem>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "agent/runtime/run_pictures.h"
-#include "render/image_io.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "render/image_io.h"
 #include "sim/metrics_json.h"
 #include "sim/occupancy.h"
 #include "sim/step_record_json.h"

@@ -1,7 +1,6 @@
-#include "agent/runtime/scenario.h"
-
 #include <cmath>
 
+#include "agent/runtime/scenario.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
@@ -85,10 +84,10 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
     std::vector<sim::Action> actions;
     for (std::size_t i = 0; i < sc->size(); ++i) {
       const Json& a = (*sc)[i];
-      const auto action = a.is_string() ? sim::actionFromName(a.get<std::string>()) : std::nullopt;
+      const auto action = a.is_string() ? sim::parseAction(a.get<std::string>()) : std::nullopt;
       if (!action) {
-        json::failValue(label, json::childPointer("/script", i),
-                        "one of " + sim::actionNameList(), a);
+        json::failValue(label, json::childPointer("/script", i), "one of " + sim::actionNameList(),
+                        a);
       }
       actions.push_back(*action);
     }
@@ -176,7 +175,9 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
   return s;
 }
 
-Scenario loadScenario(const std::string& path) { return parseScenario(readTextFile(path), path); }
+Scenario loadScenario(const std::string& path) {
+  return parseScenario(readTextFile(path), path);
+}
 
 std::string scenarioToJson(const Scenario& s) {
   Json doc;
@@ -199,7 +200,7 @@ std::string scenarioToJson(const Scenario& s) {
   }
   if (s.script) {
     Json names = Json::array();
-    for (sim::Action a : *s.script) names.push_back(sim::actionName(a));
+    for (sim::Action a : *s.script) names.push_back(sim::toString(a));
     doc["script"] = names;
   }
   if (s.episode) doc["episode"] = {{"file", s.episode->file}, {"index", s.episode->index}};

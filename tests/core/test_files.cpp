@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <chrono>
-#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <thread>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -26,7 +25,8 @@ std::string errorOf(const std::function<void()>& f) {
 }
 }  // namespace
 
-TEST_CASE("the atomic writer leaves only the target, and refuses a missing folder", "[core][files]") {
+TEST_CASE("the atomic writer leaves only the target, and refuses a missing folder",
+          "[core][files]") {
   fsd::test::TempDir dir("core-files");
   const std::string file = dir / "a.txt";
   fsd::writeFileAtomic(file, "one");
@@ -37,11 +37,13 @@ TEST_CASE("the atomic writer leaves only the target, and refuses a missing folde
   CHECK(entries == 1);
   CHECK(errorOf([&] { fsd::writeFileAtomic(dir / "no/such/b.txt", "x"); }) ==
         dir / "no/such/b.txt" + ": cannot write: folder " + dir / "no/such" + " does not exist");
-  CHECK(errorOf([&] { fsd::readTextFile(dir.str()); }) == dir.str() + ": expected a file, got a directory");
+  CHECK(errorOf([&] { fsd::readTextFile(dir.str()); }) ==
+        dir.str() + ": expected a file, got a directory");
 }
 
 TEST_CASE("resolveRelativeTo resolves against the naming file", "[core][files]") {
-  CHECK(fsd::resolveRelativeTo("data/set/train.jsonl", "worlds/a.json") == "data/set/worlds/a.json");
+  CHECK(fsd::resolveRelativeTo("data/set/train.jsonl", "worlds/a.json") ==
+        "data/set/worlds/a.json");
   CHECK(fsd::resolveRelativeTo("data/x.json", "../w.json") == "w.json");
   CHECK(fsd::resolveRelativeTo("data/x.json", "/abs/w.json") == "/abs/w.json");
 }
@@ -76,7 +78,9 @@ TEST_CASE("the one --force rule", "[core][staging]") {
   CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", false); }) ==
         out + ": already exists (use --force to replace it)");
   CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", true); }) ==
-        out + ": expected a data set folder (with manifest.json) to replace, got a folder that is not one");
+        out +
+            ": expected a data set folder (with manifest.json) to replace, got a folder that is "
+            "not one");
   CHECK(fs::exists(out + "/stale.txt"));
   std::ofstream(out + "/manifest.json") << "{}";
   {
@@ -87,10 +91,12 @@ TEST_CASE("the one --force rule", "[core][staging]") {
   CHECK_FALSE(fs::exists(out + "/stale.txt"));
   CHECK(fsd::readTextFile(out + "/manifest.json") == "new");
   std::ofstream(dir / "file") << "x";
-  CHECK(errorOf([&] { fsd::StagingFolder s(dir / "file", "a run dump", "trajectory.json", true); }) ==
-        dir / "file" + ": expected a folder for a run dump, got a file");
-  CHECK(errorOf([&] { fsd::StagingFolder s(dir / "no/such", "a run dump", "trajectory.json", true); })
-            .find("does not exist") != std::string::npos);
+  CHECK(errorOf([&] {
+          fsd::StagingFolder s(dir / "file", "a run dump", "trajectory.json", true);
+        }) == dir / "file" + ": expected a folder for a run dump, got a file");
+  CHECK(errorOf([&] {
+          fsd::StagingFolder s(dir / "no/such", "a run dump", "trajectory.json", true);
+        }).find("does not exist") != std::string::npos);
 }
 
 TEST_CASE("parallelEpisodes runs every index once, on every thread count", "[core][parallel]") {
@@ -127,9 +133,10 @@ TEST_CASE("parallelEpisodes reports the lowest failing index", "[core][parallel]
 TEST_CASE("parallelEpisodes keeps a non-Error exception as it is", "[core][parallel]") {
   fsd::ParallelOptions o;
   o.threads = 2;
-  CHECK_THROWS_AS(fsd::parallelEpisodes(4, o, [](int, long long i) {
-                    if (i == 1) throw std::logic_error("bug");
-                  }),
+  CHECK_THROWS_AS(fsd::parallelEpisodes(4, o,
+                                        [](int, long long i) {
+                                          if (i == 1) throw std::logic_error("bug");
+                                        }),
                   std::logic_error);
   long long last = -1;
   o.progress = [&](long long done, long long total) {

@@ -1,7 +1,6 @@
-#include <catch2/catch.hpp>
-
 #include <sys/stat.h>
 
+#include <catch2/catch.hpp>
 #include <fstream>
 #include <string>
 
@@ -42,15 +41,18 @@ TEST_CASE("a key given twice is refused with its pointer", "[core][inputs]") {
           fsd::json::parse(R"({"buildings": [{"id": "a"}, {"height": 1, "height": 2}]})", "w.json");
         }) == "w.json: /buildings/1/height: expected each key once, got a second \"height\"");
   // Equal keys in different objects are fine.
-  CHECK_NOTHROW(fsd::json::parse(R"({"a": {"x": 1}, "b": {"x": 2}, "c": [{"x": 1}, {"x": 2}]})", "f"));
+  CHECK_NOTHROW(
+      fsd::json::parse(R"({"a": {"x": 1}, "b": {"x": 2}, "c": [{"x": 1}, {"x": 2}]})", "f"));
 }
 
 TEST_CASE("nesting deeper than the limit is refused, not a stack overflow", "[core][inputs]") {
   const std::size_t levels = 100000;
   const std::string deep = "{\"x\": " + std::string(levels, '[') + std::string(levels, ']') + "}";
   const std::string msg = errorOf([&] { fsd::json::parse(deep, "deep.json"); });
-  CHECK(msg.rfind("deep.json: /x/0/0/0/.../0/0/0: expected at most 64 levels of nesting, got more", 0) == 0);
-  std::string ok = std::string(fsd::json::kMaxJsonDepth - 1, '[') + std::string(fsd::json::kMaxJsonDepth - 1, ']');
+  CHECK(msg.rfind("deep.json: /x/0/0/0/.../0/0/0: expected at most 64 levels of nesting, got more",
+                  0) == 0);
+  std::string ok = std::string(fsd::json::kMaxJsonDepth - 1, '[') +
+                   std::string(fsd::json::kMaxJsonDepth - 1, ']');
   CHECK_NOTHROW(fsd::json::parse(ok, "ok.json"));
 }
 
@@ -66,7 +68,8 @@ TEST_CASE("printable escapes control characters and cuts long text", "[core][inp
 
 TEST_CASE("the default warning sink stops after a cap and counts the rest", "[core][inputs]") {
   const std::size_t before = fsd::warningsDropped();
-  for (std::size_t i = 0; i < fsd::kMaxWarningsShown + 10; ++i) fsd::warn("unknown field " + std::to_string(i));
+  for (std::size_t i = 0; i < fsd::kMaxWarningsShown + 10; ++i)
+    fsd::warn("unknown field " + std::to_string(i));
   CHECK(fsd::warningsDropped() >= before + 10);
   // A sink (tests, the fly loop) sees every warning.
   int seen = 0;

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <random>
 #include <set>
@@ -25,7 +24,7 @@ TEST_CASE("integer always draws once, integerIfRange skips a single value", "[co
   Rng a(5), b(5);
   std::mt19937_64 raw(5);
   CHECK(a.integer(3, 3) == 3);
-  raw();  // the draw integer() consumed
+  raw();                               // the draw integer() consumed
   CHECK(b.integerIfRange(3, 3) == 3);  // consumed nothing
   const int x = a.integer(0, 9);
   CHECK(x == static_cast<int>(raw() % 10));

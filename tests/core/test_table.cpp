@@ -8,7 +8,9 @@ using fsd::Table;
 
 namespace {
 Table sample() {
-  Table t({{"split", Table::Align::Left, 6, 1}, {"SR %", Table::Align::Right, 0, 2}, {"note", Table::Align::Left, 0, 2}});
+  Table t({{"split", Table::Align::Left, 6, 1},
+           {"SR %", Table::Align::Right, 0, 2},
+           {"note", Table::Align::Left, 0, 2}});
   t.addRow({"train", "99.50", "all, fine"});
   t.addRow({"val_unseen", "7", "say \"hi\""});
   return t;

@@ -1,16 +1,15 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include "core/error.h"
+#include "core/files.h"
 #include "instructions/dataset.h"
 #include "instructions/tokenizer.h"
 #include "sim/episode.h"
 #include "test_world_fixtures.h"
-#include "core/error.h"
-#include "core/files.h"
 
 using namespace fsd;
 namespace fs = std::filesystem;
@@ -59,8 +58,8 @@ std::string verifyError(const std::string& dir, const std::optional<std::string>
 
 TEST_CASE("a data set has its splits, vocabulary, manifest and copied worlds", "[dataset]") {
   const fs::path dir = builtDataset();
-  for (const char* f : {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "manifest.json",
-                        "worlds/park.json", "worlds/harbor.json"}) {
+  for (const char* f : {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json",
+                        "manifest.json", "worlds/park.json", "worlds/harbor.json"}) {
     CHECK(fs::exists(dir / f));
   }
   const auto train = sim::loadEpisodes((dir / "train.jsonl").string());
@@ -79,12 +78,16 @@ TEST_CASE("a data set has its splits, vocabulary, manifest and copied worlds", "
   CHECK(vocab.encode(train.front().instruction).size() > 5);
 }
 
-TEST_CASE("the unseen split shares no world with training, and training none with it", "[dataset]") {
+TEST_CASE("the unseen split shares no world with training, and training none with it",
+          "[dataset]") {
   const fs::path dir = builtDataset();
   std::set<std::string> train_worlds, unseen_worlds;
-  for (const auto& e : sim::loadEpisodes((dir / "train.jsonl").string())) train_worlds.insert(e.world);
-  for (const auto& e : sim::loadEpisodes((dir / "val_seen.jsonl").string())) CHECK(train_worlds.count(e.world));
-  for (const auto& e : sim::loadEpisodes((dir / "val_unseen.jsonl").string())) unseen_worlds.insert(e.world);
+  for (const auto& e : sim::loadEpisodes((dir / "train.jsonl").string()))
+    train_worlds.insert(e.world);
+  for (const auto& e : sim::loadEpisodes((dir / "val_seen.jsonl").string()))
+    CHECK(train_worlds.count(e.world));
+  for (const auto& e : sim::loadEpisodes((dir / "val_unseen.jsonl").string()))
+    unseen_worlds.insert(e.world);
   CHECK(unseen_worlds == std::set<std::string>{"worlds/harbor.json"});
   CHECK(train_worlds == std::set<std::string>{"worlds/park.json"});
 }
@@ -95,9 +98,11 @@ TEST_CASE("the same command gives the same bytes, whatever the number of threads
   auto c = smallConfig(other);
   c.threads = 1;
   instructions::buildDataset(c);
-  for (const char* f : {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "manifest.json"}) {
+  for (const char* f :
+       {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "manifest.json"}) {
     INFO(f);
-    CHECK(readTextFile((fs::path(other) / f).string()) == readTextFile((fs::path(builtDataset()) / f).string()));
+    CHECK(readTextFile((fs::path(other) / f).string()) ==
+          readTextFile((fs::path(builtDataset()) / f).string()));
   }
 }
 
@@ -181,7 +186,8 @@ TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]"
   CHECK(buildError(c).find("/nonexistent/city.json: cannot open") == 0);
   c = smallConfig(out);
   c.worlds = {test::smallCityFile(worlds::Style::Harbor)};
-  CHECK(buildError(c) == "--worlds: every world has the unseen style harbor: none is left for training");
+  CHECK(buildError(c) ==
+        "--worlds: every world has the unseen style harbor: none is left for training");
   c = smallConfig(out);
   c.episodes = 0;
   CHECK(buildError(c) == "--episodes: expected a positive count, got 0");
@@ -203,8 +209,9 @@ TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]
   c.episodes = 12;
   c.force = true;
   // A folder that is not a data set is never replaced, --force or not.
-  CHECK(buildError(c) == out + ": expected a data set folder (with manifest.json) to replace, got "
-                              "a folder that is not one");
+  CHECK(buildError(c) == out +
+                             ": expected a data set folder (with manifest.json) to replace, got "
+                             "a folder that is not one");
   CHECK(fs::exists(out + "/stale.txt"));
   std::ofstream(out + "/manifest.json") << "{}";
   instructions::buildDataset(c);

@@ -1,11 +1,10 @@
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <set>
 
-#include "instructions/episode_builder.h"
 #include "core/random.h"
+#include "instructions/episode_builder.h"
 #include "instructions/writer.h"
 #include "test_world_fixtures.h"
 #include "worlds/describe.h"
@@ -33,7 +32,9 @@ Fixture& downtown() {
   return f;
 }
 
-bool isTurn(Action a) { return a == Action::TurnLeft || a == Action::TurnRight; }
+bool isTurn(Action a) {
+  return a == Action::TurnLeft || a == Action::TurnRight;
+}
 
 double pathLength(const sim::Episode& e) {
   double l = 0;
@@ -54,8 +55,9 @@ std::vector<Action> unmerge(const std::vector<Action>& actions) {
 
 }  // namespace
 
-TEST_CASE("oracle: every reference replays without collision, within the goal radius, pose for pose",
-          "[episodes]") {
+TEST_CASE(
+    "oracle: every reference replays without collision, within the goal radius, pose for pose",
+    "[episodes]") {
   for (const worlds::Style style : {worlds::Style::Downtown, worlds::Style::Village}) {
     Fixture local(test::smallCity(style), style == worlds::Style::Downtown ? 0 : 16);
     Fixture& f = style == worlds::Style::Downtown ? downtown() : local;
@@ -115,7 +117,8 @@ TEST_CASE("references look like the paper's: 50-150 m, mostly with turns, altitu
       CHECK(z <= 40 + 1e-9);
     }
     for (std::size_t i = 1; i < e.reference_actions.size(); ++i) {
-      const bool both3 = e.reference_actions[i] == Action::Forward3 && e.reference_actions[i - 1] == Action::Forward3;
+      const bool both3 = e.reference_actions[i] == Action::Forward3 &&
+                         e.reference_actions[i - 1] == Action::Forward3;
       CHECK_FALSE(both3);
     }
   }
@@ -167,13 +170,15 @@ TEST_CASE("clauses cover every action once, in order, and each turn's clause nam
   }
 }
 
-TEST_CASE("the writer has four template families and is deterministic from its seed", "[instructions]") {
+TEST_CASE("the writer has four template families and is deterministic from its seed",
+          "[instructions]") {
   Fixture& f = downtown();
   const sim::Episode& e = f.episodes.front();
   instructions::Route route;
   route.actions = e.reference_actions;
   route.poses = e.reference_path;
-  route.target = static_cast<int>(f.sim.world().find(e.landmarks.back()) - f.sim.world().buildings.data());
+  route.target =
+      static_cast<int>(f.sim.world().find(e.landmarks.back()) - f.sim.world().buildings.data());
   std::set<std::string> texts;
   for (int family = 0; family < instructions::kTemplateFamilies; ++family) {
     fsd::Rng a(42), b(42);

@@ -9,15 +9,18 @@ using fsd::instructions::mergeForwards;
 using fsd::sim::Action;
 
 TEST_CASE("runs of forward_3 merge into forward_9, then forward_6 or forward_3", "[planner]") {
-  const std::vector<Action> raw = {Action::Ascend,   Action::Forward3, Action::Forward3, Action::Forward3,
-                                   Action::Forward3, Action::Forward3, Action::TurnLeft, Action::Forward3,
-                                   Action::Forward3, Action::Forward3, Action::Forward3};
-  CHECK(mergeForwards(raw) == std::vector<Action>{Action::Ascend, Action::Forward9, Action::Forward6,
-                                                  Action::TurnLeft, Action::Forward9, Action::Forward3});
+  const std::vector<Action> raw = {Action::Ascend,   Action::Forward3, Action::Forward3,
+                                   Action::Forward3, Action::Forward3, Action::Forward3,
+                                   Action::TurnLeft, Action::Forward3, Action::Forward3,
+                                   Action::Forward3, Action::Forward3};
+  CHECK(mergeForwards(raw) == std::vector<Action>{Action::Ascend, Action::Forward9,
+                                                  Action::Forward6, Action::TurnLeft,
+                                                  Action::Forward9, Action::Forward3});
   CHECK(mergeForwards({}).empty());
 }
 
-TEST_CASE("the planner reaches a goal round a building with every move free and clear", "[planner]") {
+TEST_CASE("the planner reaches a goal round a building with every move free and clear",
+          "[planner]") {
   sim::Simulator sim(worlds::loadWorld(test::exampleWorld("demo")));
   instructions::Planner planner(sim);
   // Along the east-west street at 16 m, then to the north side of the blocks.
@@ -38,7 +41,8 @@ TEST_CASE("the planner reaches a goal round a building with every move free and 
     p = q;
   }
   CHECK(turned);
-  CHECK(std::hypot(p.position.x - goal.x, p.position.y - goal.y) <= planner.config().goal_tolerance_m);
+  CHECK(std::hypot(p.position.x - goal.x, p.position.y - goal.y) <=
+        planner.config().goal_tolerance_m);
 }
 
 TEST_CASE("a hopeless goal costs at most the cap on expanded nodes", "[planner]") {

@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
-#include "instructions/tokenizer.h"
 #include "core/error.h"
+#include "instructions/tokenizer.h"
 
 using fsd::instructions::Tokenizer;
 
@@ -38,16 +38,15 @@ TEST_CASE("the vocabulary is deterministic: specials, then by count, ties alphab
   CHECK(a.id("grey") < a.id("pagoda-shaped"));
 }
 
-TEST_CASE("an unseen sentence encodes: unknown words and numbers get their tokens",
-          "[tokenizer]") {
+TEST_CASE("an unseen sentence encodes: unknown words and numbers get their tokens", "[tokenizer]") {
   const Tokenizer tok = Tokenizer::build(kTraining);
   const auto ids = tok.encode("Fly past the Purple dome at 45 metres", true);
   REQUIRE(ids.size() == 10);
   CHECK(ids.front() == Tokenizer::kBos);
   CHECK(ids.back() == Tokenizer::kEos);
-  CHECK(ids[1] == tok.id("fly"));       // seen in training
-  CHECK(ids[4] == Tokenizer::kUnk);      // "purple" never was
-  CHECK(ids[7] == Tokenizer::kNum);      // nor was 45
+  CHECK(ids[1] == tok.id("fly"));    // seen in training
+  CHECK(ids[4] == Tokenizer::kUnk);  // "purple" never was
+  CHECK(ids[7] == Tokenizer::kNum);  // nor was 45
   CHECK(tok.decode(tok.encode("Turn left, then stop.")) == "turn left, then stop.");
   CHECK(tok.id("45") == Tokenizer::kNum);
   CHECK(tok.id("30") != Tokenizer::kNum);
@@ -81,10 +80,12 @@ TEST_CASE("the vocabulary file round-trips and bad files get one-line errors", "
   };
   CHECK(err(R"({"schema": "fsdvln.vocab/2", "tokens": []})") ==
         "v.json: /schema: expected \"fsdvln.vocab/1\", got \"fsdvln.vocab/2\"");
-  CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>", "x"]})") ==
-        "v.json: /tokens/4: expected \"<num>\", got \"x\"");
-  CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>", "<num>", "a", "a"]})") ==
+  CHECK(
+      err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>", "x"]})") ==
+      "v.json: /tokens/4: expected \"<num>\", got \"x\"");
+  CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>",)"
+            R"( "<num>", "a", "a"]})") ==
         "v.json: /tokens/6: expected a token that appears once, got \"a\"");
-  CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>", "<num>", 3]})") ==
-        "v.json: /tokens/5: expected a non-empty string, got 3");
+  CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>",)"
+            R"( "<num>", 3]})") == "v.json: /tokens/5: expected a non-empty string, got 3");
 }

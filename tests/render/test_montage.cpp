@@ -1,8 +1,8 @@
 // Montages and the choice of their steps, without GL.
 #include <catch2/catch.hpp>
 
-#include "render/montage.h"
 #include "core/error.h"
+#include "render/montage.h"
 
 using namespace fsd;
 using Steps = std::vector<int>;

@@ -47,7 +47,8 @@ TEST_CASE("a box gives walls, a roof and no bottom, windows ride on its wall ver
 
 TEST_CASE("streets become quads on the ground", "[render]") {
   const worlds::World world = worlds::parseWorld(R"({"schema": "fsdvln.world/1",
-      "streets": [{"from": [-50, 0], "to": [50, 0], "width": 10}, {"from": [0, -50], "to": [0, 50], "width": 12}],
+      "streets": [{"from": [-50, 0], "to": [50, 0], "width": 10},
+                  {"from": [0, -50], "to": [0, 50], "width": 12}],
       "buildings": []})",
                                                  "t.json");
   const render::SceneMesh mesh = render::buildSceneMesh(world);

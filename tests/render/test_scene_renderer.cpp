@@ -3,9 +3,9 @@
 #include <catch2/catch.hpp>
 #include <thread>
 
+#include "core/error.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
-#include "core/error.h"
 #include "worlds/geometry.h"
 #include "worlds/world_json.h"
 
@@ -19,7 +19,8 @@ worlds::World worldOf(const std::string& buildings) {
 }
 
 const char* kRedBoxAhead =
-    R"({"id": "r", "shape": "box", "center": [30, 0], "size": [10, 10], "height": 20, "color": "red"})";
+    R"({"id": "r", "shape": "box", "center": [30, 0], "size": [10, 10], "height": 20,)"
+    R"( "color": "red"})";
 
 worlds::Camera cameraOf(double pitch_deg, int w = 96, int h = 96) {
   worlds::CameraConfig c;
@@ -81,7 +82,8 @@ TEST_CASE("a building to the left appears in the left half of the frame", "[gl]"
   auto context = render::GlContext::create();
   // Looking along +x, +y is to the left.
   render::SceneRenderer renderer(worldOf(
-      R"({"id": "r", "shape": "cylinder", "center": [40, 25], "size": [8, 8], "height": 30, "color": "red"})"));
+      R"({"id": "r", "shape": "cylinder", "center": [40, 25], "size": [8, 8], "height": 30,)"
+      R"( "color": "red"})"));
   const render::Frame f = renderer.render(cameraOf(0), {{0, 0, 10}, 0});
   const int left = countRed(f.rgb, 0, 48), right = countRed(f.rgb, 48, 96);
   CHECK(left > 50);
@@ -146,7 +148,8 @@ TEST_CASE("the same pose renders the same bytes, twice and with a second rendere
   auto context = render::GlContext::create();
   const worlds::World world = worldOf(
       std::string(kRedBoxAhead) + "," +
-      R"({"id": "g", "shape": "tiered", "center": [30, 30], "size": [16, 16], "height": 50, "color": "grey", "windows": "grid"})");
+      R"({"id": "g", "shape": "tiered", "center": [30, 30], "size": [16, 16], "height": 50,)"
+      R"( "color": "grey", "windows": "grid"})");
   render::SceneRenderer a(world), b(world);
   const auto camera = cameraOf(-10, 128, 80);
   const worlds::Pose pose{{-10, 5, 20}, worlds::degToRad(20)};
@@ -159,8 +162,9 @@ TEST_CASE("the same pose renders the same bytes, twice and with a second rendere
 
 TEST_CASE("two threads with their own contexts render without interfering", "[gl]") {
   const worlds::World red = worldOf(kRedBoxAhead);
-  const worlds::World blue = worldOf(
-      R"({"id": "b", "shape": "box", "center": [30, 0], "size": [10, 10], "height": 40, "color": "blue", "windows": "glass"})");
+  const worlds::World blue =
+      worldOf(R"({"id": "b", "shape": "box", "center": [30, 0], "size": [10, 10], "height": 40,)"
+              R"( "color": "blue", "windows": "glass"})");
   const auto camera = cameraOf(0, 64, 64);
   auto poseAt = [](int i) { return worlds::Pose{{0, 0, 10.0 + 0.2 * i}, 0.01 * i}; };
 

@@ -1,8 +1,8 @@
 // The top-down map, without GL: where things land, their colours, the overlays.
 #include <catch2/catch.hpp>
 
-#include "render/top_down_map.h"
 #include "core/error.h"
+#include "render/top_down_map.h"
 #include "worlds/world_json.h"
 
 using namespace fsd;
@@ -14,7 +14,8 @@ worlds::World twoBuildings() {
       "bounds": {"min": [-100, -50, 0], "max": [100, 50, 150]},
       "streets": [{"from": [-100, 0], "to": [100, 0], "width": 10}],
       "buildings": [
-        {"id": "east", "shape": "box", "center": [60, 25], "size": [20, 20], "height": 30, "color": "red"},
+        {"id": "east", "shape": "box", "center": [60, 25], "size": [20, 20], "height": 30,
+         "color": "red"},
         {"id": "west", "shape": "cylinder", "center": [-60, -25], "size": [16, 16], "height": 20,
          "color": "blue", "tags": ["landmark"], "name": "Blue Tower"}]})",
                             "t.json");

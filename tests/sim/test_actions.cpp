@@ -1,7 +1,7 @@
 #include <catch2/catch.hpp>
 
-#include "sim/actions.h"
 #include "core/error.h"
+#include "sim/actions.h"
 
 using namespace fsd::sim;
 
@@ -12,9 +12,9 @@ TEST_CASE("the 8 primitives have DESIGN.md's ids, names and OpenFly ids", "[sim]
   for (int id = 0; id < kActionCount; ++id) {
     const Action a = *actionFromId(id);
     CHECK(actionId(a) == id);
-    CHECK(std::string(actionName(a)) == names[id]);
+    CHECK(std::string(toString(a)) == names[id]);
     CHECK(openFlyId(a) == openfly[id]);
-    CHECK(actionFromName(names[id]) == a);
+    CHECK(parseAction(names[id]) == a);
     CHECK(actionFromOpenFlyId(openfly[id]) == a);
   }
   CHECK_FALSE(actionFromId(8));
@@ -26,17 +26,18 @@ TEST_CASE("the 8 primitives have DESIGN.md's ids, names and OpenFly ids", "[sim]
 }
 
 TEST_CASE("an unknown action name is a one-line error listing the valid names", "[sim][actions]") {
-  CHECK(parseActionList("forward_9,turn_left,stop") ==
+  CHECK(requireActionList("forward_9,turn_left,stop") ==
         std::vector<Action>{Action::Forward9, Action::TurnLeft, Action::Stop});
   try {
-    parseActionList("forward_9,fly_up");
+    requireActionList("forward_9,fly_up");
     FAIL("no error");
   } catch (const fsd::Error& e) {
     const std::string msg = e.what();
     CHECK(msg.find("'fly_up'") != std::string::npos);
-    CHECK(msg.find("stop, forward_3, turn_left, turn_right, ascend, descend, forward_6, forward_9") !=
-          std::string::npos);
+    CHECK(
+        msg.find("stop, forward_3, turn_left, turn_right, ascend, descend, forward_6, forward_9") !=
+        std::string::npos);
     CHECK(msg.find('\n') == std::string::npos);
   }
-  CHECK_THROWS_AS(parseActionList("forward_9,,stop"), fsd::Error);
+  CHECK_THROWS_AS(requireActionList("forward_9,,stop"), fsd::Error);
 }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <random>
 
@@ -48,7 +47,8 @@ TEST_CASE("a thin tower stops a long move through it", "[sim][collision]") {
   CHECK(m.reached.x < -1);
 }
 
-TEST_CASE("rooftop grazes: just above the roof is free, just below is a collision", "[sim][collision]") {
+TEST_CASE("rooftop grazes: just above the roof is free, just below is a collision",
+          "[sim][collision]") {
   const CollisionWorld cw(fsd::test::testCity());
   CHECK(cw.checkMove({35, 0, 20.52}, {65, 0, 20.52}).free);
   const MoveCheck low = cw.checkMove({35, 0, 20.48}, {44, 0, 20.48});
@@ -80,7 +80,9 @@ TEST_CASE("a start inside a building overlaps, and every move from it is blocked
 }
 
 namespace {
-double uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+double uniform(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
 }  // namespace
 
 TEST_CASE("fuzz: no position a random flight calls free lies within a radius of a primitive",
@@ -93,20 +95,22 @@ TEST_CASE("fuzz: no position a random flight calls free lies within a radius of 
     const auto& b = world.bounds;
     int moves = 0, blocked = 0;
     for (int flight = 0; flight < 40; ++flight) {
-      Vec3 p{b.min.x + uniform(rng) * (b.max.x - b.min.x), b.min.y + uniform(rng) * (b.max.y - b.min.y),
-             1 + uniform(rng) * 60};
+      Vec3 p{b.min.x + uniform(rng) * (b.max.x - b.min.x),
+             b.min.y + uniform(rng) * (b.max.y - b.min.y), 1 + uniform(rng) * 60};
       if (cw.overlap(p)) continue;
       for (int k = 0; k < 25; ++k) {
         const double yaw = uniform(rng) * 6.283185307179586;
         const double len = 3 + 6 * uniform(rng);
-        const Vec3 to = p + Vec3{len * std::cos(yaw), len * std::sin(yaw), (uniform(rng) - 0.5) * 6};
+        const Vec3 to =
+            p + Vec3{len * std::cos(yaw), len * std::sin(yaw), (uniform(rng) - 0.5) * 6};
         const MoveCheck m = cw.checkMove(p, to);
         ++moves;
         // Every point of the safe part of the move keeps the sphere out of every primitive.
         for (double f = 0; f <= 1.0; f += 0.125) {
           const Vec3 q = p + f * (m.reached - p);
           double nearest = 1e9;
-          for (const auto& prim : prims) nearest = std::min(nearest, fsd::worlds::signedDistance(prim, q));
+          for (const auto& prim : prims)
+            nearest = std::min(nearest, fsd::worlds::signedDistance(prim, q));
           CHECK(nearest > 0.5 - 0.02);
           CHECK(q.z > 0.5 - 1e-6);
         }

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <limits>
 #include <random>
@@ -25,7 +24,8 @@ CameraConfig cam(int size, double pitch) {
   return c;
 }
 // The exact depth of one pixel: the nearest primitive or the ground, capped at max_range.
-double exactDepth(const std::vector<fsd::worlds::Primitive>& prims, Vec3 o, Vec3 r, double max_range) {
+double exactDepth(const std::vector<fsd::worlds::Primitive>& prims, Vec3 o, Vec3 r,
+                  double max_range) {
   double best = max_range;
   if (r.z < 0) best = std::min(best, o.z / -r.z);
   for (const auto& p : prims) {
@@ -114,12 +114,13 @@ TEST_CASE("depth: at least 95 % of the pixels (99 % here) within a voxel of the 
   }
 }
 
-TEST_CASE("clearance is the exact distance to the nearest primitive, ground excluded", "[sim][clearance]") {
+TEST_CASE("clearance is the exact distance to the nearest primitive, ground excluded",
+          "[sim][clearance]") {
   const ClearanceIndex idx(fsd::worlds::decompose(fsd::test::testCity()));
-  CHECK(idx.clearance({30, 0, 10}) == Approx(10));            // the block's face x = 40
+  CHECK(idx.clearance({30, 0, 10}) == Approx(10));                // the block's face x = 40
   CHECK(idx.clearance({35, 15, 25}) == Approx(std::sqrt(75.0)));  // its corner (40, 10, 20)
-  CHECK(idx.clearance({50, 0, 5}) == 0);                       // inside
-  CHECK(idx.clearance({0, 40, 70}) == Approx(10));             // above the tower
+  CHECK(idx.clearance({50, 0, 5}) == 0);                          // inside
+  CHECK(idx.clearance({0, 40, 70}) == Approx(10));                // above the tower
   CHECK(idx.clearance({-300, 0, 1}) == Approx(std::hypot(300.0, 40.0) - 0.5));  // the tower
   CHECK(std::isinf(ClearanceIndex(std::vector<fsd::worlds::Primitive>{}).clearance({0, 0, 0})));
 
@@ -167,7 +168,8 @@ TEST_CASE("depth: no ray passes through a primitive, however it grazes an edge o
     const auto img = map.castDepthImage(pose, c);
     for (int v = 0; v < c.height; ++v) {
       for (int u = 0; u < c.width; ++u) {
-        const double exact = exactDepth(prims, pose.position, camera.pixelRay(pose, u, v), c.max_range);
+        const double exact =
+            exactDepth(prims, pose.position, camera.pixelRay(pose, u, v), c.max_range);
         hits += exact < c.max_range;
         INFO("shot " << shot << " pixel " << u << "," << v << " exact " << exact);
         // Never deeper than the exact surface (a leak would read what lies behind it).

@@ -1,10 +1,9 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 
-#include "sim/episode.h"
 #include "core/error.h"
+#include "sim/episode.h"
 
 using namespace fsd::sim;
 
@@ -13,7 +12,8 @@ const std::string kGood =
     R"({"schema": "fsdvln.episode/1", "episode_id": "e1", "world": "../worlds/demo.json", )"
     R"("instruction": "fly east", "start": {"position": [0, 0, 10], "yaw_deg": 270}, )"
     R"("goal": {"position": [9, 0, 10]}, "reference_path": [[0, 0, 10, 0], [9, 0, 10, 0]], )"
-    R"("reference_actions": ["forward_9", "stop"], "clauses": [{"text": "fly east", "actions": [0, 1]}], )"
+    R"("reference_actions": ["forward_9", "stop"], "clauses": [{"text": "fly east",)"
+    R"( "actions": [0, 1]}], )"
     R"("max_steps": 50, "note": "kept"})";
 
 std::string errorOf(const std::string& text) {
@@ -74,17 +74,21 @@ TEST_CASE("bad episode files give FILE:LINE: /pointer: expected ..., got ...", "
   CHECK(bad("[9, 0, 10]}", "[9, 0]}") ==
         "eps.jsonl:2: /goal/position: expected an array of 3 numbers, got an array of 2 items");
   CHECK(bad("\"forward_9\", \"stop\"", "\"forward_9\", \"fly\"")
-            .rfind("eps.jsonl:2: /reference_actions/1: expected an action name (stop, forward_3", 0) == 0);
+            .rfind("eps.jsonl:2: /reference_actions/1: expected an action name (stop, forward_3",
+                   0) == 0);
   CHECK(bad("\"forward_9\", \"stop\"", "\"forward_9\"") ==
         "eps.jsonl:2: /reference_actions/0: expected \"stop\" as the last reference action, got "
         "\"forward_9\"");
   CHECK(bad("[[0, 0, 10, 0], [9, 0, 10, 0]]", "[[0, 0, 10, 0]]")
             .find("expected a reference_path of 2 poses") != std::string::npos);
-  CHECK(bad("[0, 1]", "[1, 2]").rfind("eps.jsonl:2: /clauses/0/actions: expected [first, last]", 0) == 0);
+  CHECK(
+      bad("[0, 1]", "[1, 2]").rfind("eps.jsonl:2: /clauses/0/actions: expected [first, last]", 0) ==
+      0);
   CHECK(bad("\"max_steps\": 50", "\"max_steps\": 0") ==
         "eps.jsonl:2: /max_steps: expected an integer from 1 to 1000000, got 0");
-  CHECK(bad("\"episode_id\": \"e1\", ", "") ==
-        "eps.jsonl:2: /episode_id: expected a non-empty string, got nothing (the field is missing)");
+  CHECK(
+      bad("\"episode_id\": \"e1\", ", "") ==
+      "eps.jsonl:2: /episode_id: expected a non-empty string, got nothing (the field is missing)");
   CHECK(bad("fsdvln.episode/1", "fsdvln.episode/2") ==
         "eps.jsonl:2: /schema: expected \"fsdvln.episode/1\", got \"fsdvln.episode/2\"");
   CHECK(errorOf("\n\n{\"schema\": ").rfind("eps.jsonl:3:", 0) == 0);

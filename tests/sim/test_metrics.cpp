@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include "core/error.h"
 #include "sim/metrics.h"
 #include "sim/metrics_json.h"
-#include "core/error.h"
 
 using namespace fsd::sim;
 using fsd::worlds::Vec3;
@@ -30,7 +30,7 @@ MetricsInput input() {
   in.reference_path = {{0, 0, 10}, {20, 0, 10}, {20, 25, 10}};  // 45 m
   return in;
 }
-constexpr double kNe3 = 19.209372712298546;  // sqrt(12^2 + 15^2)
+constexpr double kNe3 = 19.209372712298546;   // sqrt(12^2 + 15^2)
 constexpr double kNdtw = 0.4681498075902265;  // exp(-45.538 / (3 x 20)), DTW by hand
 }  // namespace
 
@@ -119,13 +119,13 @@ TEST_CASE("traveluav: NE to the last reference point, SPL on L_ref - 20", "[sim]
 TEST_CASE("a collision is never a success, in any convention", "[sim][metrics]") {
   for (const char* name : {"textbook", "aerialvln", "openfly", "citynav", "traveluav"}) {
     const auto m =
-        computeMetrics(flight(EndReason::Collision, true), input(), parseConvention(name));
+        computeMetrics(flight(EndReason::Collision, true), input(), requireConvention(name));
     CHECK_FALSE(m.success);
     CHECK(m.collided);
     if (m.spl) CHECK(*m.spl == 0);
     if (m.sdtw) CHECK(*m.sdtw == 0);
   }
-  CHECK_THROWS_WITH(parseConvention("vlnce"), Catch::Contains("valid: textbook, aerialvln"));
+  CHECK_THROWS_WITH(requireConvention("vlnce"), Catch::Contains("valid: textbook, aerialvln"));
 }
 
 TEST_CASE("aggregates are means, metrics.json has DESIGN.md's fields", "[sim][metrics]") {

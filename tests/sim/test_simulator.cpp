@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 
+#include "core/error.h"
 #include "sim/script_run.h"
 #include "sim/simulator.h"
 #include "sim_test_worlds.h"
-#include "core/error.h"
 
 using namespace fsd::sim;
 using fsd::worlds::Vec3;
@@ -11,7 +11,8 @@ using fsd::worlds::Vec3;
 namespace {
 std::string playToText(const std::vector<Action>& actions) {
   Simulator sim(fsd::test::testCity());
-  std::string out = stepRecordJson(sim.reset(FilePose{{0, -20, 10}, 0}, Goal{{30, 0, 10}, 20})) + "\n";
+  std::string out =
+      stepRecordJson(sim.reset(FilePose{{0, -20, 10}, 0}, Goal{{30, 0, 10}, 20})) + "\n";
   MetricsInput in;
   in.goal = *sim.goal();
   const auto outcome = runScript(sim, actions, in, MetricConvention::Textbook,
@@ -57,7 +58,8 @@ TEST_CASE("yaw wraps to -180 (exclusive) .. 180 (inclusive)", "[sim][simulator]"
   CHECK(sim.last().yaw_deg == 180);
 }
 
-TEST_CASE("a move into the wall ends the episode as a collision with its contact", "[sim][simulator]") {
+TEST_CASE("a move into the wall ends the episode as a collision with its contact",
+          "[sim][simulator]") {
   Simulator sim(fsd::test::testCity());
   sim.reset(FilePose{{2, 0, 10}, 0});
   const StepRecord& r = sim.step(Action::Forward9);
@@ -108,11 +110,11 @@ TEST_CASE("the step limit and the bounds end an episode", "[sim][simulator]") {
   CHECK(sim.reset(FilePose{{500, 0, 10}, 0}).reason == EndReason::OutOfBounds);
 }
 
-TEST_CASE("the same steps give the same bytes, later actions are counted as ignored", "[sim][simulator]") {
-  const std::vector<Action> actions = {Action::Forward9, Action::TurnLeft, Action::Forward6,
-                                       Action::Ascend,   Action::TurnRight, Action::Forward9,
-                                       Action::Forward9, Action::Forward9, Action::Stop,
-                                       Action::Forward3};
+TEST_CASE("the same steps give the same bytes, later actions are counted as ignored",
+          "[sim][simulator]") {
+  const std::vector<Action> actions = {
+      Action::Forward9, Action::TurnLeft, Action::Forward6, Action::Ascend, Action::TurnRight,
+      Action::Forward9, Action::Forward9, Action::Forward9, Action::Stop,   Action::Forward3};
   const std::string a = playToText(actions), b = playToText(actions);
   CHECK(a == b);
   CHECK(a.find("\"ignored\":1") != std::string::npos);

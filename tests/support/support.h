@@ -2,11 +2,11 @@
 // data. Header-only, so that each module's test executable takes just what it includes.
 #pragma once
 
+#include <unistd.h>
+
 #include <atomic>
 #include <filesystem>
 #include <string>
-
-#include <unistd.h>
 
 namespace fsd::test {
 
@@ -18,8 +18,9 @@ class TempDir {
  public:
   explicit TempDir(const std::string& name, bool create = true) {
     static std::atomic<int> counter{0};
-    path_ = std::filesystem::temp_directory_path() /
-            ("fsdvln-test-" + name + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
+    path_ =
+        std::filesystem::temp_directory_path() /
+        ("fsdvln-test-" + name + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
     std::filesystem::remove_all(path_);
     if (create) std::filesystem::create_directories(path_);
   }
@@ -48,6 +49,8 @@ inline std::string exampleWorld(const std::string& name) {
   return sourcePath("worlds/examples/" + name + ".json");
 }
 // The built `fsdvln` command.
-inline std::string binaryPath() { return FSDVLN_BINARY; }
+inline std::string binaryPath() {
+  return FSDVLN_BINARY;
+}
 
 }  // namespace fsd::test

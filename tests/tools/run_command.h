@@ -1,13 +1,14 @@
 // Runs the built fsdvln for end-to-end tests: arguments in, exit code, stdout and stderr out.
 #pragma once
 
+#include <sys/wait.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 
 #include "support/support.h"
 
@@ -30,8 +31,8 @@ inline CommandResult runFsdvln(const std::string& args, const std::string& input
   const TempDir dir("e2e");
   const std::string in = dir / "in", out = dir / "out", err = dir / "err";
   std::ofstream(in) << input;
-  const std::string cmd = "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" +
-                          err + "'";
+  const std::string cmd =
+      "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

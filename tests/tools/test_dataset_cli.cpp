@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -19,8 +18,9 @@ fs::path scratch() {
   static const fs::path dir = [] {
     const fs::path d = folder.path();
     for (const char* style : {"village", "harbor"}) {
-      const auto r = runFsdvln(std::string("world generate --style ") + style + " --seed 4 --size 300 --out " +
-                               (d / (std::string(style) + ".json")).string());
+      const auto r =
+          runFsdvln(std::string("world generate --style ") + style + " --seed 4 --size 300 --out " +
+                    (d / (std::string(style) + ".json")).string());
       REQUIRE(r.exit_code == 0);
     }
     return d;
@@ -29,14 +29,16 @@ fs::path scratch() {
 }
 
 std::string worldsArg() {
-  return "--worlds " + (scratch() / "village.json").string() + " " + (scratch() / "harbor.json").string();
+  return "--worlds " + (scratch() / "village.json").string() + " " +
+         (scratch() / "harbor.json").string();
 }
 
 }  // namespace
 
 TEST_CASE("dataset build, verify and stats end to end", "[cli][dataset]") {
   const fs::path out = scratch() / "ds";
-  const auto b = runFsdvln("dataset build " + worldsArg() + " --episodes 30 --seed 2 --out " + out.string());
+  const auto b =
+      runFsdvln("dataset build " + worldsArg() + " --episodes 30 --seed 2 --out " + out.string());
   INFO(b.err);
   REQUIRE(b.exit_code == 0);
   CHECK(b.out.find("24 train, 3 val_seen, 3 val_unseen episodes") != std::string::npos);
@@ -66,8 +68,9 @@ TEST_CASE("dataset build, verify and stats end to end", "[cli][dataset]") {
 
   // The same command into a second folder gives the same bytes.
   const fs::path again = scratch() / "ds2";
-  REQUIRE(runFsdvln("dataset build " + worldsArg() + " --episodes 30 --seed 2 --quiet --threads 1 --out " +
-                    again.string()).exit_code == 0);
+  REQUIRE(runFsdvln("dataset build " + worldsArg() +
+                    " --episodes 30 --seed 2 --quiet --threads 1 --out " + again.string())
+              .exit_code == 0);
   for (const char* f : {"train.jsonl", "val_unseen.jsonl", "manifest.json", "vocab.json"}) {
     CHECK(fsd::test::slurp(out / f) == fsd::test::slurp(again / f));
   }
@@ -90,7 +93,9 @@ TEST_CASE("dataset commands refuse bad inputs with one line", "[cli][dataset]") 
   std::ofstream(out / "notes.txt") << "mine";
   oneLine(runFsdvln("dataset build " + worldsArg() + " --episodes 5 --out " + out.string()),
           out.string() + ": already exists (use --force to replace it)");
-  oneLine(runFsdvln("dataset verify " + (scratch() / "missing").string()), (scratch() / "missing").string());
-  oneLine(runFsdvln("dataset stats " + (scratch() / "missing").string()), (scratch() / "missing").string());
+  oneLine(runFsdvln("dataset verify " + (scratch() / "missing").string()),
+          (scratch() / "missing").string());
+  oneLine(runFsdvln("dataset stats " + (scratch() / "missing").string()),
+          (scratch() / "missing").string());
   CHECK_FALSE(fs::exists(scratch() / "missing"));
 }

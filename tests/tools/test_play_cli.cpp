@@ -1,8 +1,8 @@
-#include <catch2/catch.hpp>
+#include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
 
 #include "run_command.h"
 
@@ -20,8 +20,8 @@ fs::path tempPath(const std::string& name) {
 TEST_CASE("play writes a dump and says how the run ended", "[cli][gl]") {
   const fs::path out = tempPath("play");
   fs::remove_all(out);
-  const auto r = runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " +
-                           out.string());
+  const auto r =
+      runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " + out.string());
   REQUIRE(r.exit_code == 0);
   CHECK(countLines(r.out) == 1);
   CHECK(r.out.rfind("play: 4 steps, collision with c01 (the tall red cylindrical tower); dump in ",
@@ -29,8 +29,8 @@ TEST_CASE("play writes a dump and says how the run ended", "[cli][gl]") {
   CHECK(fs::exists(out / "trajectory.json"));
   CHECK(fs::exists(out / "frames" / "0004.png"));
   // A second run into the same folder is refused, and leaves the first alone.
-  const auto again = runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " +
-                               out.string());
+  const auto again =
+      runFsdvln("play " + sourcePath("scenarios/collision.json") + " --out " + out.string());
   CHECK(again.exit_code == 1);
   CHECK(again.err ==
         "fsdvln: error: " + out.string() + ": already exists (use --force to replace it)\n");
@@ -84,11 +84,12 @@ TEST_CASE("fly reads commands from a pipe and keeps going after a bad one", "[cl
   CHECK(r.out.find("error: 'forward_9' takes no argument") != std::string::npos);
   CHECK(r.out.find("pose (0.0, -101.0, 5.0)") != std::string::npos);
   CHECK(r.out.find("bye") != std::string::npos);
-  const auto bad = runFsdvln("fly --world " + sourcePath("worlds/examples/demo.json") +
-                             " --start 0,-110", "quit\n");
+  const auto bad = runFsdvln(
+      "fly --world " + sourcePath("worlds/examples/demo.json") + " --start 0,-110", "quit\n");
   CHECK(bad.exit_code == 1);
-  CHECK(bad.err == "fsdvln: error: --start: expected x,y,z,yaw_deg (4 numbers separated by ','), "
-                   "got '0,-110'\n");
+  CHECK(bad.err ==
+        "fsdvln: error: --start: expected x,y,z,yaw_deg (4 numbers separated by ','), "
+        "got '0,-110'\n");
   fs::remove_all(pictures);
 }
 

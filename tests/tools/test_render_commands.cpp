@@ -53,8 +53,8 @@ TEST_CASE("world render refuses bad poses and sizes with one line and writes not
 TEST_CASE("world map writes the map as PNG at the asked size", "[render]") {
   const TempDir dir("map");
   const fs::path out = dir / "map.png";
-  const auto r = runFsdvln("world map --world '" + exampleWorld("demo") +
-                           "' --size 300 --out '" + out.string() + "'");
+  const auto r = runFsdvln("world map --world '" + exampleWorld("demo") + "' --size 300 --out '" +
+                           out.string() + "'");
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const cv::Mat map = cv::imread(out.string(), cv::IMREAD_UNCHANGED);

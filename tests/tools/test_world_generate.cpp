@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 
 #include "core/files.h"
@@ -19,8 +18,7 @@ World generate(Style style, std::uint64_t seed, double size) {
 }
 }  // namespace
 
-TEST_CASE("fsdvln world generate writes the generator's city and refuses bad options",
-          "[cli]") {
+TEST_CASE("fsdvln world generate writes the generator's city and refuses bad options", "[cli]") {
   const fsd::test::TempDir dir("world-generate");
   const std::string out = dir / "city.json";
   auto ok =

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -35,7 +34,8 @@ TEST_CASE("world info --json gives counts per shape, bounds and landmarks", "[cl
   const auto j = nlohmann::json::parse(r.out);
   CHECK(j["schema"] == "fsdvln.world_info/1");
   CHECK(j["buildings"] == 21);
-  for (const char* shape : {"box", "cylinder", "tiered", "pagoda", "lshape", "dome", "house", "tree"}) {
+  for (const char* shape :
+       {"box", "cylinder", "tiered", "pagoda", "lshape", "dome", "house", "tree"}) {
     CHECK(j["shapes"][shape].get<int>() >= 2);
   }
   CHECK(j["bounds"]["default"] == true);

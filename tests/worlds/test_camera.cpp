@@ -3,8 +3,8 @@
 #include <cstdint>
 #include <random>
 
-#include "worlds/camera.h"
 #include "core/error.h"
+#include "worlds/camera.h"
 
 using namespace fsd::worlds;
 

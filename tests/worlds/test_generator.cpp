@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "worlds/describe.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "support/support.h"
+#include "worlds/describe.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"

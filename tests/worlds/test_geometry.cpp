@@ -4,8 +4,8 @@
 #include <random>
 #include <string>
 
-#include "worlds/footprint.h"
 #include "support/support.h"
+#include "worlds/footprint.h"
 #include "worlds/geometry.h"
 #include "worlds/world.h"
 #include "worlds/world_json.h"

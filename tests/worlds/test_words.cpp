@@ -17,8 +17,9 @@ TEST_CASE("the file spellings are the ones DESIGN.md fixes", "[words]") {
   CHECK(windowWords() == "none, grid, louvered, fan, ribbon, glass");
   CHECK(roofWords() == "flat, pitched, flared, dome, spire");
   CHECK(styleWords() == "downtown, industrial, park, village, harbor");
-  CHECK(colorWords() ==
-        "white, grey, black, red, orange, yellow, green, blue, brown, beige, pink, purple (or gray)");
+  CHECK(
+      colorWords() ==
+      "white, grey, black, red, orange, yellow, green, blue, brown, beige, pink, purple (or gray)");
 }
 
 TEST_CASE("gray is accepted for grey, and nothing else is guessed", "[words]") {

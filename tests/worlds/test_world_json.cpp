@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <string>
 #include <vector>
 
@@ -80,7 +79,8 @@ TEST_CASE("a valid world loads with every field and default", "[world_json]") {
 
 TEST_CASE("default bounds reach 50 m above the tallest building", "[world_json]") {
   const World w = parseWorld(
-      worldWith(R"({"id": "t", "shape": "box", "center": [0, 0], "size": [10, 10], "height": 130})"),
+      worldWith(
+          R"({"id": "t", "shape": "box", "center": [0, 0], "size": [10, 10], "height": 130})"),
       "w.json");
   CHECK(w.bounds.max.z == 180);
 }
@@ -152,9 +152,10 @@ TEST_CASE("bad files: a missing field is named", "[world_json][errors]") {
 }
 
 TEST_CASE("bad files: a wrong type is named", "[world_json][errors]") {
-  CHECK(errorOf(worldWith(
-            R"({"id": "a", "shape": "box", "center": [0, 0], "size": [10, 20], "height": "30"})")) ==
-        "w.json: /buildings/0/height: expected a positive number, got \"30\"");
+  CHECK(
+      errorOf(worldWith(
+          R"({"id": "a", "shape": "box", "center": [0, 0], "size": [10, 20], "height": "30"})")) ==
+      "w.json: /buildings/0/height: expected a positive number, got \"30\"");
   CHECK(errorOf(worldWith(
             R"({"id": 5, "shape": "box", "center": [0, 0], "size": [10, 20], "height": 30})")) ==
         "w.json: /buildings/0/id: expected a non-empty string, got 5");
@@ -175,8 +176,8 @@ TEST_CASE("bad files: a wrong type is named", "[world_json][errors]") {
 }
 
 TEST_CASE("bad files: non-finite numbers are refused", "[world_json][errors]") {
-  CHECK(errorOf(worldWith(
-            R"({"id": "a", "shape": "box", "center": [1e999, 0], "size": [10, 20], "height": 30})")) ==
+  CHECK(errorOf(worldWith(R"({"id": "a", "shape": "box", "center": [1e999, 0], "size": [10, 20],)"
+                          R"( "height": 30})")) ==
         "w.json:1:83: expected a finite number, got 1e999 (too large to represent)");
   CHECK(errorOf("{\n\"schema\": \"fsdvln.world/1\", \"buildings\": [],\n  \"seed\": -1e999}") ==
         "w.json:3:11: expected a finite number, got -1e999 (too large to represent)");
@@ -195,14 +196,16 @@ TEST_CASE("bad files: sizes and heights must be positive", "[world_json][errors]
 }
 
 TEST_CASE("bad files: a cylinder with w != d", "[world_json][errors]") {
-  CHECK(errorOf(worldWith(
-            R"({"id": "c", "shape": "cylinder", "center": [0, 0], "size": [10, 12], "height": 30})")) ==
+  CHECK(errorOf(worldWith(R"({"id": "c", "shape": "cylinder", "center": [0, 0], "size": [10, 12],)"
+                          R"( "height": 30})")) ==
         "w.json: /buildings/0/size: expected equal width and depth for a cylinder (its diameter "
         "twice), got an array of 2 items");
-  CHECK(errorOf(worldWith(
-            R"({"id": "c", "shape": "dome", "center": [0, 0], "size": [10, 12], "height": 30})"))
-            .find("/buildings/0/size: expected equal width and depth for a dome") !=
-        std::string::npos);
+  CHECK(
+      errorOf(
+          worldWith(
+              R"({"id": "c", "shape": "dome", "center": [0, 0], "size": [10, 12], "height": 30})"))
+          .find("/buildings/0/size: expected equal width and depth for a dome") !=
+      std::string::npos);
 }
 
 TEST_CASE("bad files: duplicate ids", "[world_json][errors]") {
@@ -211,8 +214,8 @@ TEST_CASE("bad files: duplicate ids", "[world_json][errors]") {
                               "height": 10})")) ==
         "w.json: /buildings/1/id: expected an id no other building has, got \"a\" (also "
         "/buildings/0/id)");
-  CHECK(errorOf(worldWith(
-            R"({"id": "ground", "shape": "box", "center": [0, 0], "size": [5, 5], "height": 10})"))
+  CHECK(errorOf(worldWith(R"({"id": "ground", "shape": "box", "center": [0, 0], "size": [5, 5],)"
+                          R"( "height": 10})"))
             .find("/buildings/0/id: expected an id other than \"ground\"") != std::string::npos);
 }
 
@@ -226,11 +229,13 @@ TEST_CASE("bad files: a building outside the bounds", "[world_json][errors]") {
         "20.0], got x [13.0, 23.0], y [-5.0, 5.0]");
   // A turned footprint is checked by its corners, not its centre and size.
   CHECK(errorOf(worldWith(R"({"id": "a", "shape": "box", "center": [0, 0], "size": [38, 38],
-                               "yaw_deg": 45, "height": 30})", bounds))
+                               "yaw_deg": 45, "height": 30})",
+                          bounds))
             .find("/buildings/0: expected a footprint inside the bounds") != std::string::npos);
   CHECK(errorOf(worldWith(
             R"({"id": "a", "shape": "box", "center": [0, 0], "size": [5, 5], "height": 130})",
-            bounds)) == "w.json: /buildings/0/height: expected at most the bounds' top (100.0), got 130.0");
+            bounds)) ==
+        "w.json: /buildings/0/height: expected at most the bounds' top (100.0), got 130.0");
   CHECK(errorOf(worldWith(kBox, R"("bounds": {"min": [-20, -20, 0], "max": [20, -30, 100]}, )")) ==
         "w.json: /bounds/max/1: expected a number above min[1] (-20.0), got -30");
 }
@@ -304,9 +309,10 @@ TEST_CASE("bad files: shape parameters out of range", "[world_json][errors]") {
                                "height": 8, "roof_height": 8})")) ==
         "w.json: /buildings/0/roof_height: expected a number between 0 and the height (8.0), "
         "exclusive, got 8");
-  CHECK(errorOf(worldWith(R"({"id": "a", "shape": "dome", "center": [0, 0], "size": [20, 20],
+  CHECK(
+      errorOf(worldWith(R"({"id": "a", "shape": "dome", "center": [0, 0], "size": [20, 20],
                                "height": 8})")) ==
-        "w.json: /buildings/0/height: expected at least the dome's radius (10.0) for a dome, got 8");
+      "w.json: /buildings/0/height: expected at least the dome's radius (10.0) for a dome, got 8");
   CHECK(errorOf(worldWith(R"({"id": "a", "shape": "tree", "center": [0, 0], "size": [6, 6],
                                "height": 5})")) ==
         "w.json: /buildings/0/height: expected at least the crown's diameter (6.0) for a tree, "

@@ -88,7 +88,7 @@ TEST_CASE("Percentile clipping never erases a primitive", "[fast][actions]") {
       for (int d = 0; d < kActionDim; ++d)
         REQUIRE(n.std[std::size_t(d)] >= actionMinStd()[std::size_t(d)]);
       for (Action a : fsd::sim::kAllActions) {
-        INFO("percentiles " << lo << "-" << hi << ", " << fsd::sim::actionName(a));
+        INFO("percentiles " << lo << "-" << hi << ", " << fsd::sim::toString(a));
         REQUIRE(roundTrip(a, n) == a);
       }
     }

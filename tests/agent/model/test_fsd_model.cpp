@@ -113,7 +113,7 @@ TEST_CASE("Bad model files are one-line errors naming the file and the field", "
   const std::string bytes = readBytes(good);
 
   SECTION("missing") {
-    REQUIRE(loadError(dir / "none") == dir / "none" + ": cannot open the model file");
+    REQUIRE(loadError(dir / "none") == dir / "none" + ": cannot open: No such file or directory");
   }
   SECTION("truncated") {
     const std::string p = dir / "cut.safetensors";

@@ -7,8 +7,8 @@
 using namespace fsd::nn;
 using fsd::nn::test::GradCheck;
 using fsd::nn::test::M;
-using fsd::nn::test::randomMat;
 using fsd::nn::test::randomize;
+using fsd::nn::test::randomMat;
 
 TEST_CASE("Linear gradients, with and without bias", "[nn][grad]") {
   for (bool bias : {true, false}) {
@@ -18,7 +18,8 @@ TEST_CASE("Linear gradients, with and without bias", "[nn][grad]") {
     M x = randomMat(rng, 5, 4), dx;
     ParamList<double> params;
     lin.addParams("lin", params);
-    GradCheck gc([&] { return lin.forward(x); }, [&](const M& dy) { dx = lin.backward(dy); }, params);
+    GradCheck gc([&] { return lin.forward(x); }, [&](const M& dy) { dx = lin.backward(dy); },
+                 params);
     gc.run();
     gc.check("x", x, dx);
     gc.checkParams();
@@ -196,7 +197,8 @@ TEST_CASE("Concat, slice and mean-pool gradients", "[nn][grad]") {
 
 TEST_CASE("Cross-entropy and MSE gradients", "[nn][grad]") {
   Rng rng(12);
-  M logits = randomMat(rng, 5, 4, 2.0), dl, pred = randomMat(rng, 3, 2), target = randomMat(rng, 3, 2), dp;
+  M logits = randomMat(rng, 5, 4, 2.0), dl, pred = randomMat(rng, 3, 2),
+    target = randomMat(rng, 3, 2), dp;
   const std::vector<int> targets = {4, -1, 0, 2};
   // Loss as a 1x1 "output" so that GradCheck's sum(R * y) is R times the loss.
   GradCheck ce([&] { return M::Constant(1, 1, softmaxCrossEntropy(logits, targets, (M*)nullptr)); },

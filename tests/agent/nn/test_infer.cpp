@@ -48,11 +48,12 @@ TEST_CASE("DiT inference matches the training forward pass", "[nn][infer]") {
       infer.setContext(ctx, mask);
       for (int k = 0; k < 4; ++k)
         for (int outBegin : {0, 5}) {
-          const Mat<float> ref =
-              dit.forward(tokens, Layout::uniform(1, 6), {steps[std::size_t(k)]}, ctx, Layout::uniform(1, 19), mask);
+          const Mat<float> ref = dit.forward(tokens, Layout::uniform(1, 6), {steps[std::size_t(k)]},
+                                             ctx, Layout::uniform(1, 19), mask);
           Mat<float> out(infer.outDim(), 6 - outBegin);
           infer.run(k, tokens, outBegin, out);
-          INFO("crossFirst " << crossFirst << " outDim " << outDim << " k " << k << " outBegin " << outBegin);
+          INFO("crossFirst " << crossFirst << " outDim " << outDim << " k " << k << " outBegin "
+                             << outBegin);
           REQUIRE((out - ref.rightCols(6 - outBegin)).cwiseAbs().maxCoeff() <
                   1e-4f * std::max(1.0f, ref.cwiseAbs().maxCoeff()));
         }

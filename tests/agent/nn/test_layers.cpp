@@ -106,12 +106,15 @@ TEST_CASE("DiT parameters have PyTorch names and out-by-in shapes and freeze by 
   REQUIRE(q->shape == std::vector<std::int64_t>{32, 32});
   REQUIRE(findParam(params, "blocks.2.attn.k.weight")->shape == std::vector<std::int64_t>{32, 48});
   REQUIRE(findParam(params, "blocks.1.attn.k.weight")->shape == std::vector<std::int64_t>{32, 32});
-  REQUIRE(findParam(params, "blocks.0.adaLN_modulation.1.bias")->shape == std::vector<std::int64_t>{192});
+  REQUIRE(findParam(params, "blocks.0.adaLN_modulation.1.bias")->shape ==
+          std::vector<std::int64_t>{192});
   REQUIRE(findParam(params, "t_embedder.mlp.0.weight")->shape == std::vector<std::int64_t>{32, 16});
-  REQUIRE(findParam(params, "final_layer.linear.weight")->shape == std::vector<std::int64_t>{5, 32});
+  REQUIRE(findParam(params, "final_layer.linear.weight")->shape ==
+          std::vector<std::int64_t>{5, 32});
   // t_embedder: 16*32+32 + 32*32+32; per block: 4 (32*32+32) (two with k/v from 48) + MLP + adaLN.
   const std::int64_t tEmb = 16 * 32 + 32 + 32 * 32 + 32;
-  const std::int64_t selfAttn = 4 * (32 * 32 + 32), crossAttn = 2 * (32 * 32 + 32) + 2 * (48 * 32 + 32);
+  const std::int64_t selfAttn = 4 * (32 * 32 + 32),
+                     crossAttn = 2 * (32 * 32 + 32) + 2 * (48 * 32 + 32);
   const std::int64_t mlp = 32 * 64 + 64 + 64 * 32 + 32, ada = 32 * 192 + 192;
   const std::int64_t final = 32 * 64 + 64 + 32 * 5 + 5;
   REQUIRE(countParams(params) == tEmb + 2 * (selfAttn + crossAttn) + 4 * (mlp + ada) + final);

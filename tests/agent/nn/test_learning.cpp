@@ -27,7 +27,8 @@ struct Reverser {
     ParamList<float> out;
     tok.addParams("tok_embed", out);
     pos.addParams("pos_embed", out);
-    for (std::size_t b = 0; b < blocks.size(); ++b) blocks[b].addParams("blocks." + std::to_string(b), out);
+    for (std::size_t b = 0; b < blocks.size(); ++b)
+      blocks[b].addParams("blocks." + std::to_string(b), out);
     norm.addParams("norm", out);
     head.addParams("head", out);
     return out;
@@ -80,7 +81,8 @@ double trainReverser(std::uint64_t seed, int steps, RMat<float>* headWeights = n
   Rng heldOut(seed + 1000);
   const int evalSamples = 512;
   makeBatch(heldOut, evalSamples, ids, targets);
-  const auto predicted = argmaxColumns(model.forward(ids, Layout::uniform(evalSamples, Reverser::kLength)));
+  const auto predicted =
+      argmaxColumns(model.forward(ids, Layout::uniform(evalSamples, Reverser::kLength)));
   int correct = 0;
   for (std::size_t i = 0; i < predicted.size(); ++i) correct += predicted[i] == targets[i];
   return double(correct) / double(predicted.size());

@@ -24,7 +24,8 @@ TEST_CASE("LoRA-wrapped Linear gradients, base trainable and frozen", "[nn][lora
     REQUIRE(params[3].param->shape == std::vector<std::int64_t>{4, 2});
     if (frozenBase) REQUIRE(freezeAllButLora(params) == 2);
     M x = randomMat(rng, 6, 3), dx;
-    GradCheck gc([&] { return lin.forward(x); }, [&](const M& dy) { dx = lin.backward(dy); }, params);
+    GradCheck gc([&] { return lin.forward(x); }, [&](const M& dy) { dx = lin.backward(dy); },
+                 params);
     gc.run();
     gc.check("x", x, dx);
     gc.checkParams();

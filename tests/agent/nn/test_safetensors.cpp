@@ -145,8 +145,8 @@ TEST_CASE("Save then load gives a model with identical outputs", "[nn][safetenso
   REQUIRE(file.tensors.size() == a.params().size());
   bool found = false;
   for (const auto& t : file.tensors)
-    found = found || (t.name == "blocks.0.attn.k.weight" &&
-                      t.shape == std::vector<std::int64_t>{32, 24});
+    found = found ||
+            (t.name == "blocks.0.attn.k.weight" && t.shape == std::vector<std::int64_t>{32, 24});
   REQUIRE(found);
 }
 
@@ -167,10 +167,9 @@ TEST_CASE("The header's bytes are pinned: key order, escaping, spacing and paddi
   const std::string header =
       std::string(R"({"__metadata__":{"a key \"q\"":"x","b":"","fsdvln.config":)") +
       R"("{\"dim\": 256, \"name\": \"a\\\\b\"}\n\t\u0001\u001f)" + "\x7f caf\xc3\xa9 / " +
-      "\xe2\x82\xac" + R"("},)" +
-      R"("x":{"dtype":"I64","shape":[1],"data_offsets":[0,8]},)" +
-      R"("a":{"dtype":"F32","shape":[],"data_offsets":[8,12]},)" +
-      "\"w\xc3\xa9\"" + R"(:{"dtype":"F32","shape":[2,3],"data_offsets":[12,36]},)" +
+      "\xe2\x82\xac" + R"("},)" + R"("x":{"dtype":"I64","shape":[1],"data_offsets":[0,8]},)" +
+      R"("a":{"dtype":"F32","shape":[],"data_offsets":[8,12]},)" + "\"w\xc3\xa9\"" +
+      R"(:{"dtype":"F32","shape":[2,3],"data_offsets":[12,36]},)" +
       R"("b":{"dtype":"F16","shape":[3],"data_offsets":[36,42]},)" +
       R"("z":{"dtype":"U8","shape":[0],"data_offsets":[42,42]},)" +
       R"("y":{"dtype":"BOOL","shape":[5],"data_offsets":[42,47]}})" + std::string(7, ' ');

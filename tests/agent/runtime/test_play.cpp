@@ -1,22 +1,20 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <sstream>
-
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <sstream>
 
 #include "agent/runtime/environment.h"
 #include "agent/runtime/fly_session.h"
 #include "agent/runtime/play.h"
 #include "agent/runtime/scenario.h"
-#include "render/gl_context.h"
-#include "render/scene_renderer.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "render/gl_context.h"
+#include "render/scene_renderer.h"
 #include "sim/metrics.h"
 #include "support/support.h"
 #include "worlds/world_json.h"
@@ -48,8 +46,8 @@ PlayReport play(const std::string& scenario, const fs::path& out) {
 }  // namespace
 
 TEST_CASE("every shipped scenario plays into a complete dump, twice the same bytes", "[gl][play]") {
-  for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor", "figure4",
-                           "collision"}) {
+  for (const char* name :
+       {"demo", "downtown", "industrial", "park", "village", "harbor", "figure4", "collision"}) {
     INFO(name);
     const std::string scenario = std::string("scenarios/") + name + ".json";
     TempDir a(name, false), b(name, false);
@@ -155,8 +153,10 @@ TEST_CASE("a flight piped through fly and saved replays under play to the same t
   CHECK(session.actions().size() == 7);
 }
 
-TEST_CASE("GL depth and ray-cast depth agree within a voxel where both hit, in every example "
-          "world", "[gl][integration]") {
+TEST_CASE(
+    "GL depth and ray-cast depth agree within a voxel where both hit, in every example "
+    "world",
+    "[gl][integration]") {
   auto context = render::GlContext::create();
   for (const char* name : {"demo", "downtown", "industrial", "park", "village", "harbor"}) {
     INFO(name);

@@ -1,5 +1,4 @@
 #include <catch2/catch.hpp>
-
 #include <filesystem>
 #include <fstream>
 
@@ -7,8 +6,8 @@
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
 #include "agent/runtime/run_recorder.h"
-#include "sim/episode.h"
 #include "core/error.h"
+#include "sim/episode.h"
 #include "support/support.h"
 #include "worlds/world_json.h"
 
@@ -29,15 +28,15 @@ sim::ResolvedEpisode startingAt(const sim::FilePose& start) {
 
 TEST_CASE("a script runs to its stop without ever starting the renderer", "[runner]") {
   Environment env(worlds::loadWorld(exampleWorld("demo")));
-  ScriptPolicy script({sim::Action::Ascend, sim::Action::Forward9, sim::Action::TurnLeft,
-                       sim::Action::Stop});
+  ScriptPolicy script(
+      {sim::Action::Ascend, sim::Action::Forward9, sim::Action::TurnLeft, sim::Action::Stop});
   int seen = 0;
-  const RunResult r = runEpisode(env, script, startingAt({{0, -110, 2}, 90}), {},
-                                 [&](const StepView& v) {
-    CHECK(v.record.step == seen++);
-    CHECK(v.frame == nullptr);
-    CHECK(v.depth == nullptr);
-  });
+  const RunResult r =
+      runEpisode(env, script, startingAt({{0, -110, 2}, 90}), {}, [&](const StepView& v) {
+        CHECK(v.record.step == seen++);
+        CHECK(v.frame == nullptr);
+        CHECK(v.depth == nullptr);
+      });
   CHECK(seen == 5);
   REQUIRE(r.steps.size() == 5);
   CHECK(r.reason == sim::EndReason::Stop);
@@ -156,8 +155,7 @@ TEST_CASE("policies are made by name, and a registered one runs like the built-i
 
 TEST_CASE("an unknown policy, a script without actions, a second registration: one-line errors",
           "[runner][policy]") {
-  CHECK_THROWS_WITH(makePolicy("fsd"),
-                    "unknown policy 'fsd' (valid: oracle, script, test_hover)");
+  CHECK_THROWS_WITH(makePolicy("fsd"), "unknown policy 'fsd' (valid: oracle, script, test_hover)");
   CHECK_THROWS_WITH(makePolicy("script"), "policy 'script' needs a `script` of actions");
   CHECK_THROWS_WITH(
       registerPolicy("oracle",
@@ -174,7 +172,8 @@ TEST_CASE("a run dump is refused over a folder of other files, with the one --fo
                     out.str() + ": already exists (use --force to replace it)");
   config.force = true;
   CHECK_THROWS_WITH(RunRecorder(out.str(), config),
-                    out.str() + ": expected a run dump (with trajectory.json) to replace, got a "
-                                "folder that is not one");
+                    out.str() +
+                        ": expected a run dump (with trajectory.json) to replace, got a "
+                        "folder that is not one");
   CHECK(std::filesystem::exists(out / "keep.txt"));
 }

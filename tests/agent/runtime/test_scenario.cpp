@@ -20,12 +20,13 @@ std::string errorOf(const std::string& text) {
 
 TEST_CASE("a script scenario reads with its defaults", "[scenario]") {
   const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1", "world": "../w.json",
-      "start": {"position": [1, 2, 30], "yaw_deg": 270}, "script": ["ascend", "forward_9", "stop"]})",
+      "start": {"position": [1, 2, 30], "yaw_deg": 270},
+      "script": ["ascend", "forward_9", "stop"]})",
                                    "dir/s.json");
   CHECK(*s.world == "../w.json");
   CHECK(s.world_path == "w.json");  // relative to the scenario file
   REQUIRE(s.start);
-  CHECK(s.start->yaw_deg == -90);   // wrapped to (-180, 180]
+  CHECK(s.start->yaw_deg == -90);  // wrapped to (-180, 180]
   REQUIRE(s.script);
   CHECK(s.script->size() == 3);
   CHECK(s.script->at(1) == fsd::sim::Action::Forward9);
@@ -103,7 +104,8 @@ TEST_CASE("a scenario's camera takes the camera's own ranges: fov in (0, 180)",
           "[scenario][errors]") {
   const auto withCamera = [](const std::string& camera) {
     return R"({"schema": "fsdvln.scenario/1", "world": "w.json",
-        "start": {"position": [0, 0, 1]}, "script": [], "camera": )" + camera + "}";
+        "start": {"position": [0, 0, 1]}, "script": [], "camera": )" +
+           camera + "}";
   };
   // (1, 179) was the scenario's own range once; the camera's is the one range now.
   CHECK(parseScenario(withCamera(R"({"fov_deg": 0.5})"), "s.json").camera.fov_deg == 0.5);
