@@ -26,6 +26,7 @@ namespace {
 struct WorldEntry {
   std::string source;  // as given
   std::string file;    // relative to the data set: worlds/NAME.json
+  std::string bytes;   // as read, once: the copy is what was loaded, even from a pipe
   worlds::World world;
   bool unseen = false;
   long long episodes = 0;
@@ -96,18 +97,34 @@ void add(BuildCounters& a, const BuildCounters& b) {
 
 }  // namespace
 
+const FolderKind& datasetKind() {
+  static const FolderKind kind{
+      "a data set folder",
+      "manifest.json",
+      kManifestSchema,
+      // stats.png: where docs/performance.md has `dataset stats --out` draw the figure.
+      {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "worlds/*", "stats.png"}};
+  return kind;
+}
+
 DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress) {
   DatasetSummary summary;
   if (config.worlds.empty()) throw Error("--worlds: expected at least one world file");
   if (config.episodes < 1) {
     throw Error("--episodes: expected a positive count, got " + std::to_string(config.episodes));
   }
+  if (config.episodes > kMaxDatasetEpisodes) {
+    throw Error("--episodes: expected at most " + std::to_string(kMaxDatasetEpisodes) +
+                " episodes (the largest data set a build holds in memory and verify reads back), "
+                "got " +
+                std::to_string(config.episodes));
+  }
   if (!(config.val_seen_fraction >= 0) || !(config.val_unseen_fraction >= 0) ||
       config.val_seen_fraction + config.val_unseen_fraction >= 1) {
     throw Error("split fractions: expected val_seen + val_unseen below 1");
   }
   // Checks the --force rule before any work.
-  StagingFolder out(config.out, "a data set folder", "manifest.json", config.force);
+  StagingFolder out(config.out, datasetKind(), config.force);
   const fs::path staging(out.staging());
 
   std::vector<WorldEntry> worlds;
@@ -115,7 +132,8 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
   for (const std::string& path : config.worlds) {
     WorldEntry w;
     w.source = path;
-    w.world = worlds::loadWorld(path);
+    w.bytes = readTextFile(path);
+    w.world = worlds::parseWorld(w.bytes, path);
     w.file = worldFileName(path, names);
     w.unseen = w.world.style && *w.world.style == config.unseen_style;
     worlds.push_back(std::move(w));
@@ -201,7 +219,7 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
   fs::create_directories(staging / "worlds", ec);
   if (ec) throw Error(config.out + ": cannot write: " + ec.message());
   for (const WorldEntry& w : worlds) {
-    writeFileAtomic((staging / w.file).string(), readTextFile(w.source));
+    writeFileAtomic((staging / w.file).string(), w.bytes);
   }
   std::vector<std::string> train_texts;
   std::size_t k = 0;

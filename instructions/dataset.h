@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/parallel.h"
+#include "core/staging.h"
 #include "instructions/episode_builder.h"
 #include "sim/simulator.h"
 #include "worlds/words.h"
@@ -21,6 +22,14 @@ namespace fsd::instructions {
 inline constexpr const char* kManifestSchema = "fsdvln.manifest/1";
 inline constexpr const char* kDatasetTool = "fsdvln " FSDVLN_VERSION;
 inline constexpr const char* kSplitNames[3] = {"train", "val_seen", "val_unseen"};
+// A build keeps every episode in memory until it writes them (~3 KB each), and a split file
+// must stay under the input cap (fsd::kMaxInputFileBytes, 1 GiB) for verify and stats to read it
+// back: 200,000 episodes of ~2 KB a line make a train split of ~400 MB, with room for longer
+// paths (6.7 times the 30,000-episode build: ~25 minutes on two threads).
+inline constexpr long long kMaxDatasetEpisodes = 200000;
+// What --force may replace: a folder whose manifest.json has kManifestSchema and that holds
+// nothing else than what a build writes.
+const FolderKind& datasetKind();
 
 struct DatasetConfig {
   std::vector<std::string> worlds;  // world files
@@ -59,7 +68,9 @@ struct SplitVerification {
   std::vector<std::string> failures;  // "episode_id: what went wrong", the first few
 };
 
-// Replays every reference of one split (or all splits present) with the manifest's simulator.
+// Replays every reference of one split (or of every split the manifest names) with the
+// manifest's simulator. Throws fsd::Error when a split file is missing, holds another count than
+// the manifest's, or nothing is left to replay: a data set verifies only when all of it does.
 std::vector<SplitVerification> verifyDataset(const std::string& dir,
                                              const std::optional<std::string>& split,
                                              int threads = 2, const ProgressFn& progress = nullptr);
@@ -79,6 +90,7 @@ struct DatasetStatistics {
   Histogram path_length_m, action_count, instruction_words;
   double mean_length_m = 0, mean_actions = 0, mean_words = 0;
   double within_50_150 = 0, within_20_50 = 0, with_turn = 0;  // fractions
+  bool has_vocab = false;  // vocab.json was there; the vocabulary figures are 0 without it
   std::size_t vocab_size = 0;
   long long train_tokens = 0;
   double val_oov_rate = 0;           // tokens of val splits that encode as <unk>
@@ -86,6 +98,9 @@ struct DatasetStatistics {
   std::vector<std::pair<std::string, long long>> action_totals;
 };
 
+// Summarises the splits the manifest names (the split files there without a manifest). A
+// missing split file, a count other than the manifest's, a missing manifest or vocabulary is a
+// warning (fsd::warn) and the text says so; no episodes at all is an fsd::Error.
 DatasetStatistics datasetStatistics(const std::string& dir);
 std::string statisticsText(const DatasetStatistics& s);
 // The Figure 3 panels (trajectory length, action count) and instruction length, as a PNG.

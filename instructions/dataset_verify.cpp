@@ -8,13 +8,11 @@
 #include <memory>
 
 #include "core/error.h"
-#include "core/files.h"
-#include "core/json_reader.h"
 #include "core/parallel.h"
 #include "core/table.h"
 #include "core/text.h"
 #include "instructions/dataset.h"
-#include "sim/simulator_json.h"
+#include "instructions/detail/manifest.h"
 #include "worlds/world_json.h"
 
 namespace fsd::instructions {
@@ -26,17 +24,6 @@ namespace {
 constexpr double kPositionTolerance = 1e-3;
 constexpr double kYawTolerance = 1e-3;
 constexpr std::size_t kFailuresShown = 10;
-
-sim::Simulator::Config readSimulatorConfig(const std::string& manifest_path) {
-  const json::Json doc = json::parse(readTextFile(manifest_path), manifest_path);
-  json::ObjectReader r(manifest_path, doc, "");
-  const json::Json& schema = r.require("schema", std::string("\"") + kManifestSchema + "\"");
-  if (schema != kManifestSchema) {
-    json::failValue(manifest_path, "/schema", std::string("\"") + kManifestSchema + "\"", schema);
-  }
-  return sim::simulatorConfigFromJson(manifest_path, r.require("simulator", "an object"),
-                                      "/simulator");
-}
 
 struct Outcome {
   bool success = false, collided = false, mismatch = false;
@@ -116,19 +103,25 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir,
   if (!fs::exists(manifest, ec)) {
     throw Error(manifest + ": cannot open: no such file (not a data set folder?)");
   }
-  const sim::Simulator::Config sim_config = readSimulatorConfig(manifest);
+  const detail::Manifest m = detail::readManifest(manifest, true);
+  const sim::Simulator::Config sim_config = *m.simulator;
 
-  std::vector<std::string> names;
+  // Every split the manifest names is checked (or the one asked for): a deleted or emptied split
+  // file is a failure, never a split quietly left out.
+  std::vector<const detail::ManifestSplit*> chosen;
   if (split) {
     if (std::find(std::begin(kSplitNames), std::end(kSplitNames), *split) ==
         std::end(kSplitNames)) {
       throw Error("--split: expected one of train, val_seen, val_unseen, got \"" + *split + "\"");
     }
-    names.push_back(*split);
-  } else {
-    for (const char* s : kSplitNames) {
-      if (fs::exists(root / (std::string(s) + ".jsonl"), ec)) names.push_back(s);
+    const detail::ManifestSplit* s = detail::findSplit(m, *split);
+    if (!s) {
+      throw Error(manifest + ": /splits: expected the split " + *split +
+                  " that --split names, got none");
     }
+    chosen.push_back(s);
+  } else {
+    for (const detail::ManifestSplit& s : m.splits) chosen.push_back(&s);
   }
 
   // One pool over every split's episodes, in split order, so that an error names the first
@@ -136,12 +129,24 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir,
   std::vector<std::vector<sim::Episode>> episodes;
   std::vector<std::vector<Outcome>> outcomes;
   std::vector<std::pair<std::size_t, std::size_t>> jobs;  // split, episode
-  for (const std::string& name : names) {
-    episodes.push_back(sim::loadEpisodes((root / (name + ".jsonl")).string()));
+  for (const detail::ManifestSplit* s : chosen) {
+    if (!fs::exists(s->file, ec)) {
+      throw Error(s->file + ": cannot open: no such file (the manifest's split " + s->name +
+                  " of " + detail::episodeCount(s->episodes) + ")");
+    }
+    episodes.push_back(sim::loadEpisodes(s->file));
+    const long long count = static_cast<long long>(episodes.back().size());
+    if (count != s->episodes) {
+      throw Error(s->file + ": expected " + detail::episodeCount(s->episodes) + " (" + manifest +
+                  ": " + s->pointer + "), got " + std::to_string(count));
+    }
     outcomes.emplace_back(episodes.back().size());
     for (std::size_t i = 0; i < episodes.back().size(); ++i) {
       jobs.push_back({episodes.size() - 1, i});
     }
+  }
+  if (jobs.empty()) {
+    throw Error(dir + ": expected episodes to verify, got none (every split checked is empty)");
   }
   const long long total = static_cast<long long>(jobs.size());
   // Per thread, the simulator of the world it last replayed in.
@@ -167,9 +172,9 @@ std::vector<SplitVerification> verifyDataset(const std::string& dir,
   if (progress) progress(total, total);
 
   std::vector<SplitVerification> out;
-  for (std::size_t si = 0; si < names.size(); ++si) {
+  for (std::size_t si = 0; si < chosen.size(); ++si) {
     SplitVerification v;
-    v.split = names[si];
+    v.split = chosen[si]->name;
     v.episodes = static_cast<long long>(episodes[si].size());
     for (const Outcome& o : outcomes[si]) {
       v.successes += o.success;
@@ -198,13 +203,14 @@ std::string verificationText(const std::vector<SplitVerification>& splits) {
   for (const SplitVerification& v : splits) {
     const double sr =
         v.episodes ? 100.0 * static_cast<double>(v.successes) / static_cast<double>(v.episodes) : 0;
-    table.addRow({v.split, std::to_string(v.episodes), fixed(sr, 2), std::to_string(v.collisions),
-                  std::to_string(v.mismatches), format("%.2e", v.max_position_error_m),
-                  format("%.2e", v.max_yaw_error_deg)});
+    table.addRow({printable(v.split), std::to_string(v.episodes), fixed(sr, 2),
+                  std::to_string(v.collisions), std::to_string(v.mismatches),
+                  format("%.2e", v.max_position_error_m), format("%.2e", v.max_yaw_error_deg)});
   }
   std::string s = table.text();
   for (const SplitVerification& v : splits) {
-    for (const std::string& f : v.failures) s += "  " + v.split + ": " + f + "\n";
+    // Ids and building names come from files: a newline in one must not forge a line.
+    for (const std::string& f : v.failures) s += "  " + printable(v.split + ": " + f) + "\n";
   }
   return s;
 }

@@ -69,20 +69,50 @@ std::vector<int> selectMontageSteps(int last_step, const std::vector<int>& claus
   return {chosen.begin(), chosen.end()};
 }
 
-std::vector<std::string> wrapText(const std::string& text, double font_scale, int max_width_px) {
+std::vector<std::string> wrapText(const std::string& text, double font_scale, int max_width_px,
+                                  int max_lines) {
+  static const std::string kEllipsis = "...";
+  max_lines = std::max(1, max_lines);
+  const auto fits = [&](const std::string& s) { return textWidth(s, font_scale) <= max_width_px; };
+  // The longest start of `s` that fits with the ellipsis after it (at least one character, so
+  // that a narrow line still shows something).
+  const auto cut = [&](const std::string& s) {
+    std::size_t n = 1;
+    while (n < s.size() && fits(s.substr(0, n + 1) + kEllipsis)) ++n;
+    return s.substr(0, n) + kEllipsis;
+  };
   std::vector<std::string> lines;
   std::istringstream words(text);
   std::string word, line;
+  bool more = false;  // text left over once max_lines are full
   while (words >> word) {
+    if (!fits(word)) word = cut(word);
     const std::string candidate = line.empty() ? word : line + " " + word;
-    if (!line.empty() && textWidth(candidate, font_scale) > max_width_px) {
+    if (!line.empty() && !fits(candidate)) {
       lines.push_back(line);
       line = word;
+      if (static_cast<int>(lines.size()) == max_lines) {
+        more = true;
+        break;
+      }
     } else {
       line = candidate;
     }
   }
-  if (!line.empty()) lines.push_back(line);
+  if (more) {
+    std::string& last = lines.back();
+    if (last.size() > kEllipsis.size() &&
+        last.compare(last.size() - kEllipsis.size(), kEllipsis.size(), kEllipsis) == 0) {
+      last.resize(last.size() - kEllipsis.size());  // a word cut already: one ellipsis is enough
+    }
+    // Words go from the end until the ellipsis fits; a single word is cut instead.
+    while (!fits(last + kEllipsis) && last.find(' ') != std::string::npos) {
+      last.erase(last.rfind(' '));
+    }
+    last = fits(last + kEllipsis) ? last + kEllipsis : cut(last);
+  } else if (!line.empty()) {
+    lines.push_back(line);
+  }
   return lines;
 }
 
@@ -109,14 +139,15 @@ cv::Mat drawMontage(const std::vector<cv::Mat>& frames, const std::vector<Montag
   const double small = config.font_scale, big = config.font_scale * 1.25;
   const int width = cols * tw + (cols + 1) * gap;
 
-  const std::vector<std::string> title = wrapText(instruction, big, width - 2 * gap);
+  const std::vector<std::string> title =
+      wrapText(instruction, big, width - 2 * gap, kMontageTitleLines);
   const int title_h = static_cast<int>(title.size()) * lineHeight(big) + (title.empty() ? 0 : gap);
   std::vector<std::vector<std::string>> caption_lines;
   int caption_rows = 1;
   for (const MontageCaption& c : captions) {
     std::vector<std::string> lines = {"step " + std::to_string(c.step) + ": " +
                                       (c.action.empty() ? std::string("start") : c.action)};
-    for (const std::string& l : wrapText(c.note, small, tw)) lines.push_back(l);
+    for (const std::string& l : wrapText(c.note, small, tw, kMontageNoteLines)) lines.push_back(l);
     caption_rows = std::max(caption_rows, static_cast<int>(lines.size()));
     caption_lines.push_back(std::move(lines));
   }

@@ -11,6 +11,13 @@
 namespace fsd::render {
 
 inline constexpr int kMontageMaxFrames = 8;
+// Lines of text a montage shows at most, whatever the input, so that its size stays bounded: the
+// title (the instruction) and each caption's note. Generated instructions wrap to at most 7
+// lines and clauses to 9 (the 300-episode build); longer text ends in "...".
+inline constexpr int kMontageTitleLines = 12;
+inline constexpr int kMontageNoteLines = 12;
+// wrapText's default bound.
+inline constexpr int kMaxWrappedLines = 64;
 
 // The steps to show for an episode whose step records run from 0 to `last_step`. A clause whose
 // first action has index a (0-based into the actions) begins at step a + 1, the step record of
@@ -39,7 +46,9 @@ cv::Mat drawMontage(const std::vector<cv::Mat>& frames, const std::vector<Montag
                     const std::string& instruction, const MontageConfig& config = {});
 
 // Splits `text` at spaces into lines no wider than `max_width_px` in OpenCV's simplex font at
-// `font_scale` (a word longer than a line gets a line of its own).
-std::vector<std::string> wrapText(const std::string& text, double font_scale, int max_width_px);
+// `font_scale`: a word longer than a line gets a line of its own, cut to the width with "...";
+// text that needs more than `max_lines` lines is cut after the last one, which ends in "...".
+std::vector<std::string> wrapText(const std::string& text, double font_scale, int max_width_px,
+                                  int max_lines = kMaxWrappedLines);
 
 }  // namespace fsd::render

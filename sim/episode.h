@@ -17,6 +17,20 @@ inline constexpr const char* kEpisodeSchema = "fsdvln.episode/1";
 inline constexpr double kDefaultGoalRadius = 20;
 inline constexpr int kDefaultMaxSteps = 100;
 
+// Text budgets, in characters (UTF-8 code points), refused at load with a one-line error: a
+// generated instruction has at most ~700 characters (the 300-episode build's longest: 644) and
+// a clause ~250, so 2,000 leaves room for people's own while keeping a montage title and every
+// line printed readable; ids (episodes, splits, buildings named as landmarks) are short names;
+// a path is at most PATH_MAX.
+inline constexpr std::size_t kMaxInstructionChars = 2000;
+inline constexpr std::size_t kMaxIdChars = 200;
+inline constexpr std::size_t kMaxPathChars = 4096;
+
+// `text` when it has at most `max_chars` characters; otherwise throws fsd::Error
+// "SOURCE: POINTER: expected at most MAX characters, got N" (the text itself is not repeated).
+std::string requireLength(const std::string& source, const std::string& pointer,
+                          const std::string& text, std::size_t max_chars);
+
 // A pose as files write it: yaw in degrees, wrapped to (-180, 180].
 struct FilePose {
   worlds::Vec3 position;

@@ -91,7 +91,8 @@ std::vector<Clause> readClauses(ObjectReader& r, int action_count) {
   for (std::size_t i = 0; i < v->size(); ++i) {
     ObjectReader c(r.source(), (*v)[i], json::childPointer(ptr, i));
     Clause clause;
-    clause.text = c.string("text");
+    clause.text =
+        requireLength(r.source(), c.pointerOf("text"), c.string("text"), kMaxInstructionChars);
     const Json& range = c.require("actions", "an array [first, last]");
     const std::string rp = c.pointerOf("actions");
     const long long max = action_count > 0 ? action_count - 1 : 1000000;
@@ -120,13 +121,15 @@ Episode readEpisode(const Json& doc, const std::string& source, const std::strin
     json::failValue(source, "/schema", std::string("\"") + kEpisodeSchema + "\"", schema);
   }
   Episode e;
-  e.episode_id = r.string("episode_id");
-  e.world = r.string("world");
+  e.episode_id = requireLength(source, "/episode_id", r.string("episode_id"), kMaxIdChars);
+  e.world = requireLength(source, "/world", r.string("world"), kMaxPathChars);
   e.world_path = resolveRelativeTo(file, e.world);
-  e.instruction = r.string("instruction");
+  e.instruction =
+      requireLength(source, "/instruction", r.string("instruction"), kMaxInstructionChars);
   e.start = readPose(r, "start");
   e.goal = readGoal(r);
   e.split = r.optionalString("split");
+  if (e.split) requireLength(source, "/split", *e.split, kMaxIdChars);
   e.reference_path = readReferencePath(r);
   e.reference_actions = readReferenceActions(r);
   if (!e.reference_path.empty() && !e.reference_actions.empty()) {
@@ -139,6 +142,9 @@ Episode readEpisode(const Json& doc, const std::string& source, const std::strin
     }
   }
   e.landmarks = r.strings("landmarks");
+  for (std::size_t i = 0; i < e.landmarks.size(); ++i) {
+    requireLength(source, json::childPointer("/landmarks", i), e.landmarks[i], kMaxIdChars);
+  }
   e.clauses = readClauses(r, static_cast<int>(e.reference_actions.size()));
   if (const auto m = r.optionalInteger("max_steps", 1, 1000000)) e.max_steps = static_cast<int>(*m);
   e.extras = r.finish();
@@ -150,6 +156,18 @@ Json vec3(worlds::Vec3 v) {
 }
 
 }  // namespace
+
+std::string requireLength(const std::string& source, const std::string& pointer,
+                          const std::string& text, std::size_t max_chars) {
+  // Only the first byte of a UTF-8 sequence starts a character (the parser has checked the text).
+  std::size_t chars = 0;
+  for (unsigned char c : text) chars += (c & 0xC0) != 0x80;
+  if (chars > max_chars) {
+    throw Error(source + ": " + pointer + ": expected at most " + std::to_string(max_chars) +
+                " characters, got " + std::to_string(chars));
+  }
+  return text;
+}
 
 std::vector<Episode> parseEpisodes(const std::string& text, const std::string& label) {
   std::vector<Episode> out;

@@ -34,7 +34,7 @@ std::string numbered(const std::string& folder, int step) {
 json::Json trajectoryToJson(const sim::Episode& episode,
                             const std::vector<sim::StepRecord>& steps) {
   json::Json doc;
-  doc["schema"] = "fsdvln.trajectory/1";
+  doc["schema"] = kTrajectorySchema;
   doc["episode_id"] =
       episode.episode_id.empty() ? json::Json(nullptr) : json::Json(episode.episode_id);
   doc["world"] = episode.world;
@@ -47,9 +47,19 @@ json::Json trajectoryToJson(const sim::Episode& episode,
 
 }  // namespace
 
+const FolderKind& runDumpKind() {
+  // timing.jsonl: the measured wall times of the deterministic dual-system modes (DESIGN.md).
+  static const FolderKind kind{"a run dump",
+                               "trajectory.json",
+                               kTrajectorySchema,
+                               {"frames/*.png", "depth/*.png", "depth_mm/*.png", "metrics.json",
+                                "topdown.png", "montage.png", "video.mp4", "timing.jsonl"}};
+  return kind;
+}
+
 RunRecorder::RunRecorder(std::string out_dir, RecorderConfig config)
     : config_(config),
-      folder_(std::move(out_dir), "a run dump", "trajectory.json", config.force),
+      folder_(std::move(out_dir), runDumpKind(), config.force),
       kept_(std::make_unique<Kept>()) {
   const fs::path staging = folder_.staging();
   if (config_.dump.frames) fs::create_directory(staging / "frames");

@@ -18,6 +18,11 @@
 
 namespace fsd::agent {
 
+inline constexpr const char* kTrajectorySchema = "fsdvln.trajectory/1";
+// What --force may replace: a folder whose trajectory.json has kTrajectorySchema and that holds
+// nothing else than what a run dump writes.
+const FolderKind& runDumpKind();
+
 // What a dump holds besides its trajectory, pictures and metrics; a scenario's `dump` sets it.
 struct DumpSettings {
   bool frames = true;

@@ -9,21 +9,12 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/parallel.h"
-#include "core/staging.h"
+#include "error_of.h"
 #include "support/support.h"
 
 namespace fs = std::filesystem;
 
-namespace {
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const fsd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
+using fsd::test::errorOf;
 
 TEST_CASE("the atomic writer leaves only the target, and refuses a missing folder",
           "[core][files]") {
@@ -46,57 +37,6 @@ TEST_CASE("resolveRelativeTo resolves against the naming file", "[core][files]")
         "data/set/worlds/a.json");
   CHECK(fsd::resolveRelativeTo("data/x.json", "../w.json") == "w.json");
   CHECK(fsd::resolveRelativeTo("data/x.json", "/abs/w.json") == "/abs/w.json");
-}
-
-TEST_CASE("a staging folder appears only when committed", "[core][staging]") {
-  fsd::test::TempDir dir("core-staging");
-  const std::string out = dir / "run";
-  {
-    fsd::StagingFolder s(out, "a run dump", "trajectory.json", false);
-    std::ofstream(s.staging() + "/trajectory.json") << "{}";
-    CHECK_FALSE(fs::exists(out));
-  }  // not committed: nothing left
-  CHECK_FALSE(fs::exists(out));
-  int entries = 0;
-  for (const auto& e : fs::directory_iterator(dir.path())) entries += e.exists();
-  CHECK(entries == 0);
-  {
-    fsd::StagingFolder s(out, "a run dump", "trajectory.json", false);
-    std::ofstream(s.staging() + "/trajectory.json") << "{\"v\": 1}";
-    s.commit();
-  }
-  CHECK(fsd::readTextFile(out + "/trajectory.json") == "{\"v\": 1}");
-}
-
-TEST_CASE("the one --force rule", "[core][staging]") {
-  fsd::test::TempDir dir("core-force");
-  const std::string out = dir / "set";
-  fs::create_directories(out);
-  // An empty folder is fine without --force.
-  { fsd::StagingFolder s(out, "a data set folder", "manifest.json", false); }
-  std::ofstream(out + "/stale.txt") << "old";
-  CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", false); }) ==
-        out + ": already exists (use --force to replace it)");
-  CHECK(errorOf([&] { fsd::StagingFolder s(out, "a data set folder", "manifest.json", true); }) ==
-        out +
-            ": expected a data set folder (with manifest.json) to replace, got a folder that is "
-            "not one");
-  CHECK(fs::exists(out + "/stale.txt"));
-  std::ofstream(out + "/manifest.json") << "{}";
-  {
-    fsd::StagingFolder s(out, "a data set folder", "manifest.json", true);
-    std::ofstream(s.staging() + "/manifest.json") << "new";
-    s.commit();
-  }
-  CHECK_FALSE(fs::exists(out + "/stale.txt"));
-  CHECK(fsd::readTextFile(out + "/manifest.json") == "new");
-  std::ofstream(dir / "file") << "x";
-  CHECK(errorOf([&] {
-          fsd::StagingFolder s(dir / "file", "a run dump", "trajectory.json", true);
-        }) == dir / "file" + ": expected a folder for a run dump, got a file");
-  CHECK(errorOf([&] {
-          fsd::StagingFolder s(dir / "no/such", "a run dump", "trajectory.json", true);
-        }).find("does not exist") != std::string::npos);
 }
 
 TEST_CASE("parallelEpisodes runs every index once, on every thread count", "[core][parallel]") {

@@ -7,18 +7,10 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "error_of.h"
 #include "support/support.h"
 
-namespace {
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const fsd::Error& e) {
-    return e.what();
-  }
-  return "";
-}
-}  // namespace
+using fsd::test::errorOf;
 
 TEST_CASE("only regular files are read", "[core][inputs]") {
   CHECK(errorOf([] { fsd::readTextFile("/dev/zero"); }) ==

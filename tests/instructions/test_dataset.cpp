@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "core/json_reader.h"
 #include "instructions/dataset.h"
 #include "instructions/tokenizer.h"
 #include "sim/episode.h"
@@ -201,7 +202,8 @@ TEST_CASE("bad inputs get one-line errors and leave nothing behind", "[dataset]"
         "--split: expected one of train, val_seen, val_unseen, got \"test\"");
 }
 
-TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]") {
+TEST_CASE("dataset build with --force replaces an existing data set, and nothing else",
+          "[dataset]") {
   const test::TempDir folder("dataset-force");
   const std::string out = folder.str();
   std::ofstream(out + "/stale.txt") << "old";
@@ -213,8 +215,139 @@ TEST_CASE("dataset build with --force replaces an existing data set", "[dataset]
                              ": expected a data set folder (with manifest.json) to replace, got "
                              "a folder that is not one");
   CHECK(fs::exists(out + "/stale.txt"));
+  // A file called manifest.json is not enough: it must be a data set's.
   std::ofstream(out + "/manifest.json") << "{}";
+  CHECK(buildError(c) == out +
+                             ": expected a data set folder (with manifest.json of schema "
+                             "fsdvln.manifest/1) to replace, got a folder whose manifest.json "
+                             "is not one");
+  CHECK(fs::exists(out + "/stale.txt"));
+  // A data set holding a file a build does not write keeps it, and itself.
+  fs::remove(out + "/manifest.json");
+  fs::copy(builtDataset(), out, fs::copy_options::recursive);
+  CHECK(buildError(c) == out +
+                             ": expected a data set folder to replace, got one with stale.txt, "
+                             "which a data set folder does not write; --force deletes only what "
+                             "the command writes: move it away");
+  CHECK(fs::exists(out + "/stale.txt"));
+  CHECK(sim::loadEpisodes(out + "/train.jsonl").size() == 32);
+  // The figure docs/performance.md draws into the folder is part of it.
+  fs::remove(out + "/stale.txt");
+  std::ofstream(out + "/stats.png") << "png";
   instructions::buildDataset(c);
-  CHECK_FALSE(fs::exists(out + "/stale.txt"));
+  CHECK_FALSE(fs::exists(out + "/stats.png"));
   CHECK(sim::loadEpisodes(out + "/train.jsonl").size() == 10);
+}
+
+TEST_CASE("the world copies are the bytes that were loaded", "[dataset]") {
+  const fs::path dir = builtDataset();
+  CHECK(readTextFile((dir / "worlds/park.json").string()) ==
+        readTextFile(test::smallCityFile(worlds::Style::Park)));
+  CHECK(readTextFile((dir / "worlds/harbor.json").string()) ==
+        readTextFile(test::smallCityFile(worlds::Style::Harbor)));
+}
+
+TEST_CASE("a build over the episode budget is refused before any work", "[dataset]") {
+  const test::TempDir folder("dataset-budget", false);
+  auto c = smallConfig(folder.str());
+  // Once a std::bad_alloc: the job list alone took 24 GB.
+  c.episodes = 1000000000;
+  CHECK(buildError(c) ==
+        "--episodes: expected at most 200000 episodes (the largest data set a build holds in "
+        "memory and verify reads back), got 1000000000");
+  c.episodes = instructions::kMaxDatasetEpisodes + 1;
+  CHECK(buildError(c).rfind("--episodes: expected at most 200000 episodes", 0) == 0);
+  CHECK_FALSE(fs::exists(folder.path()));
+}
+
+namespace {
+
+// A copy of the built data set to break.
+std::string copyOfDataset(const test::TempDir& folder) {
+  fs::copy(builtDataset(), folder.str(), fs::copy_options::recursive);
+  return folder.str();
+}
+
+}  // namespace
+
+TEST_CASE("verify checks every split the manifest names, and its count", "[dataset]") {
+  {
+    const test::TempDir folder("verify-deleted", false);
+    const std::string dir = copyOfDataset(folder);
+    fs::remove(dir + "/val_seen.jsonl");
+    CHECK(verifyError(dir, std::nullopt, 2) ==
+          dir +
+              "/val_seen.jsonl: cannot open: no such file (the manifest's split val_seen of 4 "
+              "episodes)");
+    CHECK(verifyError(dir, std::string("val_seen"), 2) ==
+          dir +
+              "/val_seen.jsonl: cannot open: no such file (the manifest's split val_seen of 4 "
+              "episodes)");
+    // The others still verify on their own.
+    CHECK(instructions::verifyDataset(dir, std::string("train"), 2).at(0).failed == 0);
+  }
+  {
+    const test::TempDir folder("verify-all-deleted", false);
+    const std::string dir = copyOfDataset(folder);
+    for (const char* s : instructions::kSplitNames) fs::remove(dir + "/" + s + ".jsonl");
+    CHECK(verifyError(dir, std::nullopt, 2) ==
+          dir +
+              "/train.jsonl: cannot open: no such file (the manifest's split train of 32 "
+              "episodes)");
+  }
+  {
+    const test::TempDir folder("verify-empty", false);
+    const std::string dir = copyOfDataset(folder);
+    std::ofstream(dir + "/train.jsonl", std::ios::trunc).flush();
+    CHECK(verifyError(dir, std::nullopt, 2) ==
+          dir + "/train.jsonl: expected 32 episodes (" + dir +
+              "/manifest.json: /splits/train/episodes), got 0");
+    auto eps = sim::loadEpisodes(dir + "/val_seen.jsonl");
+    eps.pop_back();
+    sim::saveEpisodes(eps, dir + "/val_seen.jsonl");
+    CHECK(verifyError(dir, std::string("val_seen"), 2) ==
+          dir + "/val_seen.jsonl: expected 4 episodes (" + dir +
+              "/manifest.json: /splits/val_seen/episodes), got 3");
+  }
+  {
+    // A manifest whose splits are all empty leaves nothing checked: that is no pass.
+    const test::TempDir folder("verify-nothing", false);
+    const std::string dir = copyOfDataset(folder);
+    json::Json manifest = json::parse(readTextFile(dir + "/manifest.json"), dir + "/manifest.json");
+    for (const char* s : instructions::kSplitNames) {
+      std::ofstream(dir + "/" + s + ".jsonl", std::ios::trunc).flush();
+      manifest["splits"][s]["episodes"] = 0;
+    }
+    writeFileAtomic(dir + "/manifest.json", json::dumpReadable(manifest));
+    CHECK(verifyError(dir, std::nullopt, 2) ==
+          dir + ": expected episodes to verify, got none (every split checked is empty)");
+  }
+}
+
+TEST_CASE("stats says what is missing instead of summarising it as nothing", "[dataset]") {
+  std::vector<std::string> warnings;
+  auto old = setWarningSink([&](const std::string& w) { warnings.push_back(w); });
+  const test::TempDir folder("stats-missing", false);
+  const std::string dir = copyOfDataset(folder);
+  fs::remove(dir + "/vocab.json");
+  fs::remove(dir + "/val_unseen.jsonl");
+  const auto s = instructions::datasetStatistics(dir);
+  setWarningSink(old);
+  CHECK(s.episodes == 36);
+  CHECK_FALSE(s.has_vocab);
+  REQUIRE(warnings.size() == 2);
+  CHECK(warnings[0] == dir +
+                           "/val_unseen.jsonl: missing: the manifest's split val_unseen of 4 "
+                           "episodes is left out of the statistics");
+  CHECK(warnings[1] == dir + "/vocab.json: missing: no vocabulary size, token count or <unk> rate");
+  const std::string text = instructions::statisticsText(s);
+  CHECK(text.find("episodes: 36 (train 32, val_seen 4)\n") == 0);
+  CHECK(text.find("vocabulary: none (no vocab.json)\n") != std::string::npos);
+  // A built data set says nothing of the kind.
+  warnings.clear();
+  old = setWarningSink([&](const std::string& w) { warnings.push_back(w); });
+  const auto full = instructions::datasetStatistics(builtDataset());
+  setWarningSink(old);
+  CHECK(warnings.empty());
+  CHECK(instructions::statisticsText(full).find("vocabulary: none") == std::string::npos);
 }

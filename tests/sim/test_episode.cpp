@@ -95,6 +95,47 @@ TEST_CASE("bad episode files give FILE:LINE: /pointer: expected ..., got ...", "
   CHECK(errorOf("[1]") == "eps.jsonl:1: /: expected an object, got an array of 1 item");
 }
 
+TEST_CASE("texts and ids over their budget are refused at load, without being repeated",
+          "[sim][episode]") {
+  const auto old = fsd::setWarningSink([](const std::string&) {});  // kGood's unknown field
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = kGood;
+    const auto at = t.find(from);
+    REQUIRE(at != std::string::npos);
+    t.replace(at, from.size(), to);
+    return errorOf(t);
+  };
+  const auto quoted = [](std::size_t n, const std::string& unit = "a") {
+    std::string s;
+    for (std::size_t i = 0; i < n; ++i) s += unit;
+    return "\"" + s + "\"";
+  };
+  // A 4 MB instruction once reached the montage (a 4.8 GB image); now it stops here.
+  CHECK(with("\"fly east\", \"start\"", quoted(4 << 20) + ", \"start\"") ==
+        "eps.jsonl:1: /instruction: expected at most 2000 characters, got 4194304");
+  CHECK(with("\"fly east\", \"start\"", quoted(kMaxInstructionChars + 1) + ", \"start\"") ==
+        "eps.jsonl:1: /instruction: expected at most 2000 characters, got 2001");
+  CHECK(with("\"fly east\", \"start\"", quoted(kMaxInstructionChars) + ", \"start\"").empty());
+  // Characters, not bytes: 2,000 two-byte letters are within the budget.
+  CHECK(with("\"fly east\", \"start\"", quoted(kMaxInstructionChars, "\\u00e9") + ", \"start\"")
+            .empty());
+  CHECK(with("\"fly east\", \"start\"", quoted(kMaxInstructionChars, "\xc3\xa9") + ", \"start\"")
+            .empty());
+  CHECK(with("\"e1\"", quoted(kMaxIdChars + 1)) ==
+        "eps.jsonl:1: /episode_id: expected at most 200 characters, got 201");
+  CHECK(with("\"e1\"", quoted(kMaxIdChars)).empty());
+  CHECK(with("{\"text\": \"fly east\"", "{\"text\": " + quoted(kMaxInstructionChars + 1)) ==
+        "eps.jsonl:1: /clauses/0/text: expected at most 2000 characters, got 2001");
+  CHECK(with("\"max_steps\"", "\"split\": " + quoted(kMaxIdChars + 1) + ", \"max_steps\"") ==
+        "eps.jsonl:1: /split: expected at most 200 characters, got 201");
+  CHECK(with("\"max_steps\"",
+             "\"landmarks\": [\"b1\", " + quoted(kMaxIdChars + 1) + "], \"max_steps\"") ==
+        "eps.jsonl:1: /landmarks/1: expected at most 200 characters, got 201");
+  CHECK(with("\"../worlds/demo.json\"", quoted(kMaxPathChars + 1)) ==
+        "eps.jsonl:1: /world: expected at most 4096 characters, got 4097");
+  fsd::setWarningSink(old);
+}
+
 TEST_CASE("resolveEpisode: overrides win, the episode fills the rest, defaults without one",
           "[sim][episode]") {
   fsd::setWarningSink([](const std::string&) {});

@@ -104,9 +104,12 @@ TEST_CASE("an existing dump is refused unless forced, and a failed play leaves n
   CHECK(fs::exists(out.path() / "keep.txt"));
   fs::remove(out.path() / "keep.txt");
   play("scenarios/collision.json", out.path());
-  { std::ofstream(out.path() / "stale.txt") << "from an earlier run"; }
+  // Nor a file in a dump that a dump does not write.
+  { std::ofstream(out.path() / "notes.txt") << "mine"; }
+  CHECK_THROWS_AS(playScenario(loadScenario(sourcePath("scenarios/collision.json")), o), Error);
+  CHECK(fs::exists(out.path() / "notes.txt"));
+  fs::remove(out.path() / "notes.txt");
   playScenario(loadScenario(sourcePath("scenarios/collision.json")), o);
-  CHECK_FALSE(fs::exists(out.path() / "stale.txt"));
   CHECK(fs::exists(out.path() / "trajectory.json"));
 
   TempDir bad("bad", false);
