@@ -4,7 +4,7 @@ target_link_libraries(fsd_catch_main PUBLIC Catch2::Catch2)
 target_include_directories(fsd_catch_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # One executable per module; tests mirror the source tree.
-fsd_add_module_tests(NAME core DIR ${CMAKE_CURRENT_SOURCE_DIR}/core
+fsd_add_module_tests(NAME core DIR ${CMAKE_CURRENT_SOURCE_DIR}/core NEEDS_BINARY
   LIBS core nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME worlds DIR ${CMAKE_CURRENT_SOURCE_DIR}/worlds
   LIBS worlds nlohmann_json::nlohmann_json)
@@ -12,7 +12,7 @@ fsd_add_module_tests(NAME sim DIR ${CMAKE_CURRENT_SOURCE_DIR}/sim
   LIBS sim nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME render DIR ${CMAKE_CURRENT_SOURCE_DIR}/render
   LIBS render nlohmann_json::nlohmann_json opencv_imgcodecs)
-fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructions
+fsd_add_module_tests(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}/instructions NEEDS_BINARY
   LIBS instructions nlohmann_json::nlohmann_json)
 fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
 fsd_add_module_tests(NAME slow DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/slow LIBS slow)
