@@ -1,6 +1,9 @@
 #include "bench/bench.h"
 
+#include <time.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -48,6 +51,33 @@ std::vector<double> timeRepeats(int repeats, const std::function<void()>& work) 
     ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
   return ms;
+}
+
+namespace {
+double threadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+}  // namespace
+
+std::vector<double> timeRepeatsCpu(int repeats, const std::function<void()>& work,
+                                   std::vector<double>& cpuMs) {
+  cpuMs.clear();
+  return timeRepeats(repeats, [&] {
+    const double c0 = threadCpuMs();
+    work();
+    cpuMs.push_back(threadCpuMs() - c0);
+  });
+}
+
+worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
+  const double cx = 0.5 * (b.min.x + b.max.x), cy = 0.5 * (b.min.y + b.max.y);
+  const double r = 0.3 * std::min(b.max.x - b.min.x, b.max.y - b.min.y);
+  const double a = 2 * worlds::kPi * i / frames;
+  const double sway = 0.35 * std::sin(3 * a);
+  return {{cx + r * std::cos(a), cy + r * std::sin(a), 25.0 + 10.0 * std::sin(2 * a)},
+          a + worlds::kPi / 2 + sway};
 }
 
 namespace {

@@ -9,6 +9,7 @@
 #include <variant>
 #include <vector>
 
+#include "worlds/camera.h"
 #include "worlds/world.h"
 
 namespace fsd::bench {
@@ -47,6 +48,14 @@ double median(std::vector<double> values);
 
 // Runs `work` `repeats` times and returns each run's wall time in milliseconds.
 std::vector<double> timeRepeats(int repeats, const std::function<void()>& work);
+// The same, and each run's CPU time of the calling thread in `cpuMs`: the machine is shared, and
+// another process's load inflates thread CPU time far less than wall time.
+std::vector<double> timeRepeatsCpu(int repeats, const std::function<void()>& work,
+                                   std::vector<double>& cpuMs);
+
+// Pose i of `frames` on a loop through the city at rooftop height, looking ahead along it and
+// swaying a little, so that every frame sees a different part of the world.
+worlds::Pose flightPose(const worlds::Bounds& bounds, int i, int frames);
 
 struct BenchWorld {
   std::string name;  // "demo", "downtown", ... or a file's stem

@@ -5,8 +5,6 @@
 // and values kept from the previous call, nn.dit_infer_bf16_ms with bfloat16 weight products.
 #include "agent/nn/nn.h"
 
-#include <time.h>
-
 #include <Eigen/Core>
 #include <algorithm>
 
@@ -14,23 +12,6 @@
 
 namespace fsd::bench {
 namespace {
-
-// The machine is shared: next to each wall-clock median we give the median CPU time of this
-// thread, which another process's load inflates far less.
-double threadCpuMs() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
-}
-std::vector<double> timeRepeatsCpu(int repeats, const std::function<void()>& work,
-                                   std::vector<double>& cpuMs) {
-  cpuMs.clear();
-  return timeRepeats(repeats, [&] {
-    const double c0 = threadCpuMs();
-    work();
-    cpuMs.push_back(threadCpuMs() - c0);
-  });
-}
 
 struct TrainShape {
   int dim = 256, heads = 4, blocks = 6, mlpHidden = 1024, contextDim = 256, outDim = 4;

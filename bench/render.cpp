@@ -18,17 +18,6 @@
 namespace fsd::bench {
 namespace {
 
-// A loop through the city at rooftop height, looking ahead along it and swaying a little, so
-// that every frame sees a different part of the world.
-worlds::Pose flightPose(const worlds::Bounds& b, int i, int frames) {
-  const double cx = 0.5 * (b.min.x + b.max.x), cy = 0.5 * (b.min.y + b.max.y);
-  const double r = 0.3 * std::min(b.max.x - b.min.x, b.max.y - b.min.y);
-  const double a = 2 * worlds::kPi * i / frames;
-  const double sway = 0.35 * std::sin(3 * a);
-  return {{cx + r * std::cos(a), cy + r * std::sin(a), 25.0 + 10.0 * std::sin(2 * a)},
-          a + worlds::kPi / 2 + sway};
-}
-
 std::vector<BenchResult> benchRender(const BenchOptions& options) {
   const std::vector<BenchWorld> list =
       exampleBenchWorlds(options.world_files, options.quick, "render");

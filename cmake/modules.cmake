@@ -1,14 +1,21 @@
-# fsd_add_module(NAME <target> DIR <folder> [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# fsd_add_module(NAME <target> DIR <folder> [OBJECT] [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
 # One library per module folder. Sources are globbed so that a new file needs no CMake edit;
-# a module that has no .cpp yet is an INTERFACE library holding its headers.
+# a module that has no .cpp yet is an INTERFACE library holding its headers. OBJECT: for a
+# module whose files register themselves from static initialisers (policies): a linker takes
+# from a static archive only the objects something names, so a file that only registers would
+# be dropped; an object library's objects all go into every target that links it directly.
 function(fsd_add_module)
-  cmake_parse_arguments(M "" "NAME;DIR;EXCLUDE" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(M "OBJECT" "NAME;DIR;EXCLUDE" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${M_DIR}/*.cpp")
   if(M_EXCLUDE)
     list(FILTER _srcs EXCLUDE REGEX "${M_EXCLUDE}")
   endif()
   if(_srcs)
-    add_library(${M_NAME} STATIC ${_srcs})
+    if(M_OBJECT)
+      add_library(${M_NAME} OBJECT ${_srcs})
+    else()
+      add_library(${M_NAME} STATIC ${_srcs})
+    endif()
     target_include_directories(${M_NAME} PUBLIC ${PROJECT_SOURCE_DIR})
     target_link_libraries(${M_NAME} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
   else()

@@ -20,8 +20,9 @@ fsd_add_module_tests(NAME fast DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/fast LIBS f
 fsd_add_module_tests(NAME model DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/model LIBS model)
 fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/runtime
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
+# agent too: an object library's objects reach only the targets that link it directly.
 fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
-  LIBS bench nlohmann_json::nlohmann_json)
+  LIBS bench agent nlohmann_json::nlohmann_json)
 # End-to-end tests of the command: they run the built `fsdvln` on the shipped data (and read
 # the images it writes).
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY

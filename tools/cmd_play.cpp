@@ -1,7 +1,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <iostream>
+#include <optional>
 
 #include "agent/runtime/play.h"
 #include "tools/command.h"
@@ -12,12 +14,13 @@ void setupPlay(CLI::App& parent) {
   struct Args {
     std::string scenario, out, metrics = "textbook";
     bool video = false, force = false, quiet = false;
+    std::optional<std::uint64_t> seed;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
       "play",
-      "Play a scenario (a script or a data set episode) back into a run dump: frames, "
-      "depth, trajectory.json, topdown.png, montage.png, metrics.json");
+      "Play a scenario (a script, a data set episode or a policy such as fsd) back into a run "
+      "dump: frames, depth, trajectory.json, topdown.png, montage.png, metrics.json");
   cmd->add_option("SCENARIO", args->scenario, "scenario file (fsdvln.scenario/1)")->required();
   cmd->add_option("--out", args->out, "the run dump folder (refused if it exists, see --force)")
       ->required();
@@ -25,6 +28,8 @@ void setupPlay(CLI::App& parent) {
   cmd->add_option("--metrics", args->metrics,
                   "metrics convention: textbook, aerialvln, openfly, citynav, traveluav")
       ->capture_default_str();
+  cmd->add_option("--seed", args->seed,
+                  "a policy's sampling seed (default: the scenario's, else 0)");
   cmd->add_flag("--force", args->force, "replace an existing --out folder");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
   cmd->callback([args] {
@@ -32,6 +37,7 @@ void setupPlay(CLI::App& parent) {
     options.out_dir = args->out;
     options.video = args->video;
     options.force = args->force;
+    options.seed = args->seed;
     options.convention = fsd::sim::requireConvention(args->metrics);
     const bool tty = isatty(STDERR_FILENO);
     if (!args->quiet && tty) {

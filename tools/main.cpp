@@ -31,6 +31,7 @@ const std::map<std::string, std::string>& groupHelp() {
       {"world", "make, inspect and look at worlds"},
       {"sim", "step a UAV through a world from the shell"},
       {"dataset", "build, summarise and verify navigation data sets"},
+      {"model", "make and inspect agent models (both systems in one file)"},
       {"bench", "speed figures, medians over repeats (--json for fsdvln.bench/1)"},
   };
   return help;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "agent/fast/normalization_json.h"
 #include "agent/fast/state.h"
 #include "core/json_reader.h"
 
@@ -170,7 +171,7 @@ Normalizer readNormalizer(const std::string& label, const json::Json& v, const s
 
 }  // namespace
 
-std::string normalizationJson(const Normalization& n) {
+json::Json normalizationToJson(const Normalization& n) {
   json::Json o = json::Json::object();
   o["action"] = normalizerJson(n.action, actionDimNames().data());
   o["state"] = normalizerJson(n.state, stateDimNames().data());
@@ -178,7 +179,11 @@ std::string normalizationJson(const Normalization& n) {
   o["high_percentile"] = n.high_percentile;
   o["source"] = n.source;
   json::putExtras(o, n.extras);
-  return o.dump();
+  return o;
+}
+
+std::string normalizationJson(const Normalization& n) {
+  return normalizationToJson(n).dump();
 }
 
 Normalization parseNormalization(const std::string& text, const std::string& label) {

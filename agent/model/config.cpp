@@ -1,6 +1,5 @@
-#include "agent/model/config.h"
-
 #include "agent/fast/config_json.h"
+#include "agent/model/config_json.h"
 #include "agent/slow/config_json.h"
 #include "core/files.h"
 #include "core/json_reader.h"
@@ -24,13 +23,17 @@ Config loadConfig(const std::string& path) {
   return parseConfig(readTextFile(path), path);
 }
 
-std::string configJson(const Config& c) {
+json::Json configToJson(const Config& c) {
   json::Json doc = json::Json::object();
   doc["schema"] = kConfigSchema;
   doc["slow"] = slow::configJson(c.slow);
   doc["fast"] = fast::configJson(c.fast);
   json::putExtras(doc, c.extras);
-  return json::dumpReadable(doc);
+  return doc;
+}
+
+std::string configJson(const Config& c) {
+  return json::dumpReadable(configToJson(c));
 }
 
 }  // namespace fsd::agent::model

@@ -27,15 +27,24 @@ Environment::~Environment() {
   }
 }
 
-const cv::Mat& Environment::frame(const worlds::Pose& pose) {
+Environment::Render& Environment::renderer() {
   if (!render_) {
     auto r = std::make_unique<Render>();
     r->context = render::GlContext::create();
     r->renderer = std::make_unique<render::SceneRenderer>(sim_->world());
     render_ = std::move(r);
   }
-  render_->renderer->render(camera_, pose, render_->frame);
-  return render_->frame;
+  return *render_;
+}
+
+void Environment::frame(const worlds::Camera& camera, const worlds::Pose& pose, cv::Mat& out) {
+  renderer().renderer->render(camera, pose, out);
+}
+
+const cv::Mat& Environment::frame(const worlds::Pose& pose) {
+  Render& r = renderer();
+  r.renderer->render(camera_, pose, r.frame);
+  return r.frame;
 }
 
 const cv::Mat& Environment::frame() {

@@ -37,6 +37,8 @@ class Environment {
   // call, so copy what you keep.
   const cv::Mat& frame(const worlds::Pose& pose);
   const cv::Mat& frame();
+  // The RGB frame of `pose` seen through another camera (a policy's own), into `out`.
+  void frame(const worlds::Camera& camera, const worlds::Pose& pose, cv::Mat& out);
   // Ray-cast depth (sim/) with the frame camera.
   sim::DepthImage depth(const worlds::Pose& pose) const;
   sim::DepthImage depth() const;
@@ -44,6 +46,7 @@ class Environment {
 
  private:
   struct Render;
+  Render& renderer();  // made on first use
   EnvironmentConfig config_;
   worlds::Camera camera_;
   std::unique_ptr<sim::Simulator> sim_;

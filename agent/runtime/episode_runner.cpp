@@ -1,39 +1,68 @@
 #include "agent/runtime/episode_runner.h"
 
+#include <chrono>
 #include <opencv2/core.hpp>
 
 #include "sim/occupancy.h"
 
 namespace fsd::agent {
 
+namespace {
+// The same image: then one render serves the policy and the caller.
+bool sameFrames(const worlds::CameraConfig& a, const worlds::CameraConfig& b) {
+  return a.width == b.width && a.height == b.height && a.fov_deg == b.fov_deg &&
+         a.pitch_deg == b.pitch_deg;
+}
+}  // namespace
+
 RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs, const std::function<void(const StepView&)>& on_step) {
   sim::Simulator& simulator = env.sim();
-  policy.reset(episode.episode);
+  policy.reset(policyContext(episode));
 
-  const bool wantFrames = needs.frames || policy.needsFrames();
+  std::optional<worlds::Camera> policyCamera;
+  if (policy.needsFrames()) {
+    const std::optional<worlds::CameraConfig> own = policy.camera();
+    if (own && !sameFrames(*own, env.config().camera)) policyCamera.emplace(*own);
+  }
+  const bool wantFrames = needs.frames || (policy.needsFrames() && !policyCamera);
   const bool wantDepth = needs.depth || policy.needsDepth();
   RunResult result;
-  const sim::StepRecord* record =
-      &simulator.reset(episode.episode.start, episode.goal(), episode.episode.max_steps);
+  result.steps.push_back(
+      simulator.reset(episode.episode.start, episode.goal(), episode.episode.max_steps));
   sim::DepthImage depth;
+  cv::Mat policyFrame;
   while (true) {
+    const sim::StepRecord& record = result.steps.back();
     const cv::Mat* frame = wantFrames ? &env.frame() : nullptr;
     if (wantDepth) depth = env.depth();
-    if (on_step) on_step(StepView{*record, frame, wantDepth ? &depth : nullptr});
-    if (record->done) break;
+    if (on_step) on_step(StepView{record, frame, wantDepth ? &depth : nullptr});
+    if (record.done) break;
     Observation obs;
-    obs.record = record;
-    obs.rgb = policy.needsFrames() ? frame : nullptr;
+    obs.record = &record;
+    if (policyCamera) {
+      env.frame(*policyCamera, simulator.pose(), policyFrame);
+      obs.rgb = &policyFrame;
+    } else if (policy.needsFrames()) {
+      obs.rgb = frame;
+    }
     obs.depth = policy.needsDepth() ? &depth : nullptr;
+    // decision_ms (DESIGN.md): from "at the waypoint, the frame exists" to "action committed".
+    const auto t0 = std::chrono::steady_clock::now();
     const std::optional<sim::Action> action = policy.act(obs);
+    const auto t1 = std::chrono::steady_clock::now();
     if (!action) {
       result.policy_silent = true;
       break;
     }
-    record = &simulator.step(*action);
+    sim::StepRecord next = simulator.step(*action);
+    if (policy.timesDecisions()) {
+      next.decision_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+    }
+    if (const auto version = policy.vlsfVersion())
+      next.vlsf_version = static_cast<long long>(*version);
+    result.steps.push_back(std::move(next));
   }
-  result.steps = simulator.records();
   result.reason = simulator.last().reason;
   return result;
 }

@@ -1,6 +1,8 @@
 // The episode runner: resets the simulator, then asks the policy for actions until the episode
 // ends (stop, collision, step limit, out of bounds) or the policy falls silent. It renders a
-// frame or casts depth only when the policy or the caller (a run dump) needs one.
+// frame or casts depth only when the policy or the caller (a run dump) needs one; a policy with
+// a camera of its own gets its frame rendered through that camera, the caller through the
+// environment's. Synchronous: the policy decides while the UAV waits at its waypoint.
 #pragma once
 
 #include <functional>
@@ -20,19 +22,23 @@ struct RunNeeds {
 
 // One waypoint as the runner saw it; images are set only when someone needed them.
 struct StepView {
-  const sim::StepRecord& record;
-  const cv::Mat* frame = nullptr;
+  const sim::StepRecord& record;   // decision_ms and vlsf_version of the action that led here
+  const cv::Mat* frame = nullptr;  // the environment's camera
   const sim::DepthImage* depth = nullptr;
 };
 
 struct RunResult {
-  std::vector<sim::StepRecord> steps;            // step 0 first
+  // Step 0 first. For a policy that timesDecisions(), step N's decision_ms is the measured wall
+  // time of the act() call that chose its action (the frame already rendered), so these records
+  // differ from run to run; vlsf_version is the policy's, when it has one.
+  std::vector<sim::StepRecord> steps;
   sim::EndReason reason = sim::EndReason::None;  // None: the policy fell silent first
   bool policy_silent = false;
 };
 
-// Resets the policy with the episode and the simulator to its start, goal and step limit; calls
-// `on_step` once per waypoint, step 0 included, in order.
+// Resets the policy with the episode's context (policyContext: no goal, no reference) and the
+// simulator to its start, goal and step limit; calls `on_step` once per waypoint, step 0
+// included, in order.
 RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs = {},
                      const std::function<void(const StepView&)>& on_step = {});

@@ -1,5 +1,7 @@
 #include "agent/runtime/play.h"
 
+#include <filesystem>
+
 #include "agent/runtime/environment.h"
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
@@ -11,11 +13,13 @@
 
 namespace fsd::agent {
 
+namespace fs = std::filesystem;
+
 namespace {
 std::string policyName(const Scenario& scenario) {
   if (scenario.script) return "script";
-  if (scenario.episode) return "oracle";
-  return scenario.policy.value_or("");
+  if (scenario.policy) return *scenario.policy;
+  return "oracle";
 }
 }  // namespace
 
@@ -24,10 +28,23 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
   worlds::World world = scenario.generate ? worlds::generateWorld(*scenario.generate)
                                           : worlds::loadWorld(episode.episode.world_path);
 
+  const std::string name = policyName(scenario);
   PolicyOptions po;
   po.script = scenario.script;
+  // The oracle is the one policy handed the reference (its job is to replay it); any other
+  // policy flying an episode gets only the context the runner gives it.
+  if (name == "oracle") {
+    po.reference_actions = episode.episode.reference_actions;
+    po.episode_id = episode.episode.episode_id;
+  }
   po.model_path = scenario.model_path;
-  const std::unique_ptr<Policy> policy = makePolicy(policyName(scenario), po);
+  if (scenario.episode) {
+    const std::string vocab =
+        (fs::path(scenario.episode->file_path).parent_path() / "vocab.json").string();
+    if (fs::exists(vocab)) po.dataset_vocab_path = vocab;
+  }
+  po.seed = options.seed.value_or(scenario.seed.value_or(0));
+  const std::unique_ptr<Policy> policy = makePolicy(name, po);
 
   RecorderConfig rc;
   rc.dump = scenario.dump;

@@ -2,6 +2,7 @@
 // data set episode, or a registered policy.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -18,6 +19,7 @@ struct PlayOptions {
   bool video = false;  // on top of the scenario's dump.video
   sim::MetricConvention convention = sim::MetricConvention::Textbook;
   bool force = false;
+  std::optional<std::uint64_t> seed;  // the policy's seed, over the scenario's `seed`
   // Called once per waypoint with a one-line progress text.
   std::function<void(const std::string&)> progress;
 };
@@ -33,9 +35,11 @@ struct PlayReport {
   std::string summary;
 };
 
-// Resolves the scenario's episode, makes its policy by name ("script" for a `script`, "oracle"
-// for an `episode`, otherwise its `policy`), runs it and records the dump. Throws fsd::Error on
-// bad input, an unknown policy included; nothing is left in out_dir then.
+// Resolves the scenario's episode, makes its policy by name ("script" for a `script`, its
+// `policy`, or "oracle" for an `episode` alone), runs it and records the dump. A policy flying
+// a data set episode is checked against the data set's vocabulary (vocab.json beside the
+// episode file, when there is one). Throws fsd::Error on bad input, an unknown policy or a bad
+// model included; nothing is left in out_dir then.
 PlayReport playScenario(const Scenario& scenario, const PlayOptions& options);
 
 }  // namespace fsd::agent

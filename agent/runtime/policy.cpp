@@ -12,15 +12,22 @@ std::optional<sim::Action> ScriptPolicy::act(const Observation&) {
   return actions_[next_++];
 }
 
-void OraclePolicy::reset(const sim::Episode& episode) {
-  if (episode.reference_actions.empty()) {
-    throw Error("oracle playback needs an episode with reference_actions" +
-                (episode.episode_id.empty()
-                     ? std::string()
-                     : " (episode \"" + episode.episode_id + "\" has none)"));
+PolicyContext policyContext(const sim::ResolvedEpisode& episode) {
+  PolicyContext c;
+  c.instruction = episode.episode.instruction;
+  c.start = episode.episode.start;
+  c.max_steps = episode.episode.max_steps;
+  return c;
+}
+
+OraclePolicy::OraclePolicy(std::vector<sim::Action> reference_actions,
+                           const std::string& episode_id)
+    : actions_(std::move(reference_actions)) {
+  if (actions_.empty()) {
+    throw Error(
+        "oracle playback needs an episode with reference_actions" +
+        (episode_id.empty() ? std::string() : " (episode \"" + episode_id + "\" has none)"));
   }
-  actions_ = episode.reference_actions;
-  next_ = 0;
 }
 
 std::optional<sim::Action> OraclePolicy::act(const Observation&) {
@@ -47,8 +54,12 @@ std::unique_ptr<Policy> makeScript(const PolicyOptions& options) {
 }
 
 const bool kScriptRegistered = registerPolicy("script", makeScript);
-const bool kOracleRegistered =
-    registerPolicy("oracle", [](const PolicyOptions&) { return std::make_unique<OraclePolicy>(); });
+std::unique_ptr<Policy> makeOracle(const PolicyOptions& options) {
+  return std::make_unique<OraclePolicy>(
+      options.reference_actions.value_or(std::vector<sim::Action>{}), options.episode_id);
+}
+
+const bool kOracleRegistered = registerPolicy("oracle", makeOracle);
 
 }  // namespace
 

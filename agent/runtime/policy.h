@@ -1,9 +1,16 @@
 // Policies: observation in, action out, and the registry that makes them by name. The runner
 // asks each policy whether it needs frames or depth, so that runs without images never create a
-// GL context. Script and oracle playback live here; learned policies (reactive, fsd) join behind
-// the same interface by registering from their own files.
+// GL context. Script and oracle playback live here; learned policies (fsd, later the baselines)
+// join behind the same interface by registering from their own files.
+//
+// What a policy may know (DESIGN.md): the instruction, its frames, its own state relative to
+// the start and its previous actions — never the goal, the reference path or the reference
+// actions. The types enforce it: reset() gets a PolicyContext, which has no field for any of
+// them, and an Observation holds the step record (which has none either) and the images. Oracle
+// playback, the one policy that replays the reference, gets it at construction.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -13,6 +20,7 @@
 #include "sim/actions.h"
 #include "sim/episode.h"
 #include "sim/step_record.h"
+#include "worlds/camera.h"
 
 namespace cv {
 class Mat;
@@ -22,6 +30,15 @@ struct DepthImage;
 }
 
 namespace fsd::agent {
+
+// What every policy learns of the episode about to run: no goal, no reference (see above).
+struct PolicyContext {
+  std::string instruction;
+  sim::FilePose start;
+  int max_steps = sim::kDefaultMaxSteps;
+};
+// The context of an episode as a run plays it.
+PolicyContext policyContext(const sim::ResolvedEpisode& episode);
 
 // What a policy sees at each step; images only when it asked for them.
 struct Observation {
@@ -36,11 +53,19 @@ class Policy {
   virtual std::string name() const = 0;
   virtual bool needsFrames() const { return false; }
   virtual bool needsDepth() const { return false; }
-  // The episode about to run. A learned policy reads its instruction and start, never its goal
-  // or reference (DESIGN.md); oracle playback is the one that replays the reference.
-  virtual void reset(const sim::Episode& episode) = 0;
+  // The camera the policy's frames are rendered with; nullopt: the run's camera (the
+  // scenario's). A learned model asks for its own input size (FsdPolicy: 96 x 96), so that its
+  // frames are rendered at that size, never resized, whatever size the run dump's frames have.
+  virtual std::optional<worlds::CameraConfig> camera() const { return std::nullopt; }
+  // True for a policy that computes its actions (fsd, the baselines): the runner measures each
+  // act() call as the step's decision_ms. Playback (script, oracle) costs nothing by definition.
+  virtual bool timesDecisions() const { return false; }
+  virtual void reset(const PolicyContext& context) = 0;
   // The next action; nullopt when the policy has nothing more to say (a script that ran out).
   virtual std::optional<sim::Action> act(const Observation& observation) = 0;
+  // The version of the semantic features (VL_sf) behind the action act() last returned, for
+  // the step record's vlsf_version; nullopt for a policy without them.
+  virtual std::optional<std::uint64_t> vlsfVersion() const { return std::nullopt; }
 };
 
 // Plays a fixed list of actions, then falls silent.
@@ -48,7 +73,7 @@ class ScriptPolicy : public Policy {
  public:
   explicit ScriptPolicy(std::vector<sim::Action> actions) : actions_(std::move(actions)) {}
   std::string name() const override { return "script"; }
-  void reset(const sim::Episode&) override { next_ = 0; }
+  void reset(const PolicyContext&) override { next_ = 0; }
   std::optional<sim::Action> act(const Observation&) override;
   const std::vector<sim::Action>& actions() const { return actions_; }
 
@@ -57,12 +82,15 @@ class ScriptPolicy : public Policy {
   std::size_t next_ = 0;
 };
 
-// Plays the episode's reference actions (oracle playback of a data set episode). reset()
-// throws fsd::Error when the episode has none.
+// Plays an episode's reference actions (oracle playback of a data set episode), given at
+// construction: the reference never travels through the context. Throws fsd::Error when there
+// are none, naming the episode when `episode_id` is given.
 class OraclePolicy : public Policy {
  public:
+  explicit OraclePolicy(std::vector<sim::Action> reference_actions,
+                        const std::string& episode_id = "");
   std::string name() const override { return "oracle"; }
-  void reset(const sim::Episode& episode) override;
+  void reset(const PolicyContext&) override { next_ = 0; }
   std::optional<sim::Action> act(const Observation&) override;
 
  private:
@@ -73,7 +101,15 @@ class OraclePolicy : public Policy {
 // What a policy is made from; each policy takes what it needs and refuses what it lacks.
 struct PolicyOptions {
   std::optional<std::vector<sim::Action>> script;  // the script policy's actions
-  std::string model_path;                          // a learned policy's model file
+  // The oracle's reference actions: playScenario fills them for the oracle only, so that no
+  // other policy is ever handed the reference.
+  std::optional<std::vector<sim::Action>> reference_actions;
+  std::string episode_id;  // names the episode in the oracle's error
+  std::string model_path;  // a learned policy's model file
+  // The vocabulary of the episodes' data set (DIR/vocab.json beside the episode file), when
+  // there is one: a learned policy refuses a model made for another vocabulary.
+  std::string dataset_vocab_path;
+  std::uint64_t seed = 0;  // a sampling policy's seed (fsd: mixSeed(seed, step) per call)
 };
 
 using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyOptions&)>;
@@ -81,11 +117,11 @@ using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyOptions&
 // Adds a policy to the registry; a second registration of a name throws fsd::Error. It returns
 // true so that a policy's own file can register from a static initialiser:
 //   static const bool registered = fsd::agent::registerPolicy("fsd", makeFsdPolicy);
-// The libraries are static archives, which drop an object file that nothing refers to: a file
-// that only registers must be linked whole (CMake's $<LINK_LIBRARY:WHOLE_ARCHIVE,...>) or be
-// referred to from elsewhere.
+// A file that only registers is named by nothing, so a static archive would drop it: the
+// runtime is an object library (agent/runtime/CMakeLists.txt), linked whole.
 bool registerPolicy(const std::string& name, PolicyFactory factory);
-// Throws fsd::Error "unknown policy 'NAME' (valid: oracle, script)" for a name not registered.
+// Throws fsd::Error "unknown policy 'NAME' (valid: fsd, oracle, script)" for a name not
+// registered.
 std::unique_ptr<Policy> makePolicy(const std::string& name, const PolicyOptions& options = {});
 // The registered names, sorted.
 std::vector<std::string> policyNames();

@@ -101,7 +101,21 @@ RunDump RunRecorder::finish(const RunResult& result, const sim::ResolvedEpisode&
     files.push_back("depth/");
     files.push_back("depth_mm/");
   }
-  put("trajectory.json", json::dumpReadable(trajectoryToJson(episode.episode, result.steps)));
+  // Measured wall times never go into a file that promises the same bytes (DESIGN.md): the
+  // decision times leave trajectory.json for timing.jsonl, so that two runs with one seed give
+  // the same dump apart from timing.jsonl.
+  std::vector<sim::StepRecord> steps = result.steps;
+  std::string timing;
+  for (sim::StepRecord& r : steps) {
+    if (!r.decision_ms) continue;
+    json::Json line;
+    line["step"] = r.step;
+    line["decision_ms"] = sim::roundForFile(*r.decision_ms, 1e-3);
+    timing += line.dump() + "\n";
+    r.decision_ms.reset();
+  }
+  put("trajectory.json", json::dumpReadable(trajectoryToJson(episode.episode, steps)));
+  if (!timing.empty()) put("timing.jsonl", timing);
   if (const auto input = sim::metricsInput(episode)) {
     dump.metrics = sim::computeMetrics(result.steps, *input, config_.convention);
     put("metrics.json", json::dumpReadable(sim::metricsToJson(*dump.metrics)));

@@ -1,6 +1,7 @@
 // The run dump (DESIGN.md): one folder per run with frames/NNNN.png (frame N at step N),
 // depth/NNNN.png (ray-cast depth, colour-mapped) and depth_mm/NNNN.png (16-bit millimetres),
-// trajectory.json, topdown.png, montage.png, metrics.json when there is a goal, video.mp4 on
+// trajectory.json, timing.jsonl when the policy's decisions were timed (measured, so kept out
+// of trajectory.json), topdown.png, montage.png, metrics.json when there is a goal, video.mp4 on
 // request. It is built in a staging folder (core/staging.h) and moved into place at the end, so
 // an error or an interruption leaves no half-written dump.
 #pragma once

@@ -1,9 +1,11 @@
 // Scenarios, `fsdvln.scenario/1` (DESIGN.md): what `fsdvln play` plays back — a world (a file,
-// or a style and seed to generate one), a start, and one of a script of actions, a data set
-// episode (oracle playback of its reference actions) or a policy; optional instruction, goal,
-// camera and what to dump. `fsdvln fly` saves flights in this format.
+// or a style and seed to generate one), a start, and what drives the UAV: a script of actions or
+// a policy (a model file), either with or without a data set episode that supplies the start,
+// goal and instruction, or an episode alone (oracle playback of its reference actions); optional
+// instruction, goal, camera and what to dump. `fsdvln fly` saves flights in this format.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,12 +36,13 @@ struct Scenario {
   std::optional<worlds::GeneratorConfig> generate;  // style, seed and size; the rest default
 
   std::optional<sim::FilePose> start;
-  // Exactly one of these drives the UAV.
+  // A script or a policy, with or without an episode; an episode alone is oracle playback.
   std::optional<std::vector<sim::Action>> script;
   std::optional<EpisodeRef> episode;
   std::optional<std::string> policy;
-  std::optional<std::string> model;  // as written
-  std::string model_path;            // resolved against the scenario file
+  std::optional<std::string> model;   // as written
+  std::string model_path;             // resolved against the scenario file
+  std::optional<std::uint64_t> seed;  // the policy's sampling seed (default 0)
 
   std::optional<std::string> instruction;
   std::optional<sim::Goal> goal;

@@ -77,9 +77,7 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
   }
   if (const Json* st = r.get("start")) s.start = readPose(label, *st, "/start");
 
-  int drivers = 0;
   if (const Json* sc = r.get("script")) {
-    ++drivers;
     if (!sc->is_array()) json::failValue(label, "/script", "an array of action names", *sc);
     std::vector<sim::Action> actions;
     for (std::size_t i = 0; i < sc->size(); ++i) {
@@ -94,7 +92,6 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
     s.script = actions;
   }
   if (const Json* ep = r.get("episode")) {
-    ++drivers;
     ObjectReader e(label, *ep, "/episode");
     EpisodeRef ref;
     ref.file = e.string("file");
@@ -104,7 +101,6 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
     s.episode = ref;
   }
   if (const Json* p = r.get("policy")) {
-    ++drivers;
     if (!p->is_string() || p->get<std::string>().empty()) {
       json::failValue(label, "/policy", "a policy name", *p);
     }
@@ -115,9 +111,15 @@ Scenario parseScenario(const std::string& text, const std::string& label) {
     s.model = *model;
     s.model_path = resolveRelativeTo(label, *model);
   }
-  if (drivers != 1) {
-    r.fail("exactly one of `script`, `episode` or `policy`",
-           std::to_string(drivers) + (drivers == 1 ? "" : " of them"));
+  if (const auto seed = r.optionalInteger("seed", 0, 1LL << 53)) {
+    if (!s.policy) r.failAt("seed", "no seed without a `policy`");
+    s.seed = static_cast<std::uint64_t>(*seed);
+  }
+  // What drives the UAV: a script or a policy, either of them with an episode that supplies
+  // the start, goal and instruction, or an episode alone (oracle playback).
+  if ((s.script && s.policy) || (!s.script && !s.policy && !s.episode)) {
+    r.fail("a `script` or a `policy` (with or without an `episode`), or an `episode` alone",
+           s.script ? "both `script` and `policy`" : "none of them");
   }
   if (!s.world && !s.generate && !s.episode) {
     r.failAt("world",
@@ -206,6 +208,7 @@ std::string scenarioToJson(const Scenario& s) {
   if (s.episode) doc["episode"] = {{"file", s.episode->file}, {"index", s.episode->index}};
   if (s.policy) doc["policy"] = *s.policy;
   if (s.model) doc["model"] = *s.model;
+  if (s.seed) doc["seed"] = *s.seed;
   if (s.max_steps) doc["max_steps"] = *s.max_steps;
   if (s.camera_given) {
     doc["camera"] = {{"width", s.camera.width},

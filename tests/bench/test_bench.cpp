@@ -69,7 +69,7 @@ TEST_CASE("benchJson writes fsdvln.bench/1 with typed parameters", "[bench]") {
   CHECK(doc["results"][2]["params"].dump() == R"({"size":[224,224],"frames":30})");
 }
 
-TEST_CASE("The registry offers the four suites in layer order", "[bench]") {
+TEST_CASE("The registry offers the five suites in layer order", "[bench]") {
   std::vector<std::string> names;
   for (const Suite& s : suites()) {
     names.push_back(s.name);
@@ -77,10 +77,10 @@ TEST_CASE("The registry offers the four suites in layer order", "[bench]") {
     CHECK(s.run != nullptr);
     CHECK(s.takes_world_files == (s.name == "render"));
   }
-  CHECK(names == std::vector<std::string>{"worlds", "sim", "render", "nn"});
+  CHECK(names == std::vector<std::string>{"worlds", "sim", "render", "nn", "agent"});
   REQUIRE(findSuite("worlds") != nullptr);
   CHECK(findSuite("worlds")->name == "worlds");
-  CHECK(findSuite("agent") == nullptr);
+  CHECK(findSuite("eval") == nullptr);
   CHECK_THROWS_AS(registerSuite({99, "nn", "again", findSuite("nn")->run}), std::logic_error);
 }
 

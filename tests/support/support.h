@@ -6,6 +6,9 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 
 namespace fsd::test {
@@ -48,6 +51,24 @@ inline std::string sourcePath(const std::string& rel) {
 inline std::string exampleWorld(const std::string& name) {
   return sourcePath("worlds/examples/" + name + ".json");
 }
+// A file's bytes ("" when it cannot be read).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Every file below `dir`, relative path -> bytes: run dumps compared whole.
+inline std::map<std::string, std::string> folderFiles(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file())
+      files[std::filesystem::relative(e.path(), dir).string()] = slurp(e.path());
+  }
+  return files;
+}
+
 // The built `fsdvln` command.
 inline std::string binaryPath() {
   return FSDVLN_BINARY;

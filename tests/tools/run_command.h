@@ -19,13 +19,6 @@ struct CommandResult {
   std::string out, err;
 };
 
-inline std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // `args` is appended to the binary's path as shell words; `input` is fed to stdin.
 inline CommandResult runFsdvln(const std::string& args, const std::string& input = "") {
   const TempDir dir("e2e");

@@ -10,10 +10,10 @@ using fsd::test::runFsdvln;
 TEST_CASE("bench --help lists every suite, and only render takes --world", "[tools][bench]") {
   const auto help = runFsdvln("bench --help");
   REQUIRE(help.exit_code == 0);
-  for (const char* suite : {"worlds", "sim", "render", "nn"}) {
+  for (const char* suite : {"worlds", "sim", "render", "nn", "agent"}) {
     CHECK_THAT(help.out, Catch::Contains(std::string("\n  ") + suite + " "));
   }
-  for (const char* suite : {"worlds", "sim", "render", "nn"}) {
+  for (const char* suite : {"worlds", "sim", "render", "nn", "agent"}) {
     const auto r = runFsdvln(std::string("bench ") + suite + " --help");
     REQUIRE(r.exit_code == 0);
     for (const char* flag : {"--json", "--repeats", "--quick", "--out"}) {
@@ -44,4 +44,22 @@ TEST_CASE("bench worlds --quick prints fsdvln.bench/1 and --out writes the same"
   REQUIRE(table.exit_code == 0);
   CHECK_THAT(table.out, Catch::StartsWith("name                     median  unit      repeats  "
                                           "params\nworlds.generate_ms "));
+}
+
+TEST_CASE("bench agent --quick gives every agent figure at both sizes", "[tools][bench][gl]") {
+  const auto r = runFsdvln("bench agent --quick --json");
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto doc = nlohmann::json::parse(r.out);
+  std::vector<std::string> names;
+  for (const auto& result : doc["results"]) names.push_back(result["name"]);
+  CHECK(names == std::vector<std::string>{"agent.frame_ms", "agent.text_ms", "agent.slow_ms",
+                                          "agent.fast_ms", "agent.fast_cached_ms", "agent.text_ms",
+                                          "agent.slow_ms", "agent.fast_ms",
+                                          "agent.fast_cached_ms"});
+  CHECK(doc["results"][0]["params"]["size"] == nlohmann::json::array({96, 96}));
+  CHECK(doc["results"][1]["params"]["threads"] == 1);
+  CHECK(doc["results"][1]["params"]["text_tokens"] == 119);
+  CHECK(doc["results"][8]["params"]["fast_dim"] == 256);
+  CHECK(doc["results"][8]["params"]["dit_blocks"] == 6);
 }

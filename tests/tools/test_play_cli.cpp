@@ -61,13 +61,23 @@ TEST_CASE("play: a policy that is not registered is one line naming those that a
   const fs::path out = tempPath("policy");
   fs::remove_all(out);
   const fs::path scenario = tempPath("policy-scenario.json");
-  std::ofstream(scenario) << R"({"schema": "fsdvln.scenario/1", "world": ")" +
-                                 sourcePath("worlds/examples/demo.json") +
-                                 R"(", "start": {"position": [0, -110, 10]}, "policy": "fsd"})";
+  const auto withPolicy = [&](const std::string& policy) {
+    std::ofstream(scenario) << R"({"schema": "fsdvln.scenario/1", "world": ")" +
+                                   sourcePath("worlds/examples/demo.json") +
+                                   R"(", "start": {"position": [0, -110, 10]}, "policy": ")" +
+                                   policy + "\"}";
+  };
+  withPolicy("reactive");
   const auto r = runFsdvln("play " + scenario.string() + " --out " + out.string());
   CHECK(r.exit_code == 1);
   CHECK(r.out.empty());
-  CHECK(r.err == "fsdvln: error: unknown policy 'fsd' (valid: oracle, script)\n");
+  // fsd registers from a file that nothing else names: the binary keeps it all the same.
+  CHECK(r.err == "fsdvln: error: unknown policy 'reactive' (valid: fsd, oracle, script)\n");
+  CHECK_FALSE(fs::exists(out));
+  withPolicy("fsd");
+  const auto noModel = runFsdvln("play " + scenario.string() + " --out " + out.string());
+  CHECK(noModel.exit_code == 1);
+  CHECK(noModel.err == "fsdvln: error: policy 'fsd' needs a `model` file\n");
   CHECK_FALSE(fs::exists(out));
   fs::remove(scenario);
 }

@@ -28,15 +28,6 @@ namespace {
 using fsd::test::sourcePath;
 using TempDir = fsd::test::TempDir;
 
-// Every file of a dump, relative path -> bytes.
-std::map<std::string, std::string> dumpFiles(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = readTextFile(e.path());
-  }
-  return files;
-}
-
 PlayReport play(const std::string& scenario, const fs::path& out) {
   PlayOptions o;
   o.out_dir = out.string();
@@ -53,7 +44,7 @@ TEST_CASE("every shipped scenario plays into a complete dump, twice the same byt
     TempDir a(name, false), b(name, false);
     const PlayReport ra = play(scenario, a.path());
     play(scenario, b.path());
-    const auto fa = dumpFiles(a.path()), fb = dumpFiles(b.path());
+    const auto fa = fsd::test::folderFiles(a.path()), fb = fsd::test::folderFiles(b.path());
     CHECK(fa == fb);
     const int steps = ra.steps;
     for (int i = 0; i <= steps; ++i) {
@@ -210,4 +201,19 @@ TEST_CASE("play with --video writes an MP4 with one frame per step", "[gl][play]
     ++frames;
   }
   CHECK(frames == r.steps + 1);
+}
+
+TEST_CASE("the oracle named as the policy beside an episode plays it back like the episode alone",
+          "[gl][play]") {
+  TempDir out("oracle-policy", false);
+  const Scenario s = parseScenario(R"({"schema": "fsdvln.scenario/1", "policy": "oracle",
+      "episode": {"file": "figure4.jsonl"}, "dump": {"frames": false, "depth": false}})",
+                                   sourcePath("scenarios/s.json"));
+  PlayOptions o;
+  o.out_dir = out.str();
+  const PlayReport r = playScenario(s, o);
+  CHECK(r.reason == sim::EndReason::Stop);
+  REQUIRE(r.metrics);
+  CHECK(r.metrics->success);
+  CHECK_FALSE(fs::exists(out.path() / "timing.jsonl"));
 }

@@ -78,7 +78,7 @@ TEST_CASE("oracle playback of the Figure 4 episode follows its reference and suc
           "[runner]") {
   const sim::Episode ep = sim::loadEpisode(sourcePath("scenarios/figure4.jsonl"), 0);
   Environment env(worlds::loadWorld(ep.world_path));
-  OraclePolicy oracle;
+  OraclePolicy oracle(ep.reference_actions);
   const RunResult r = runEpisode(env, oracle, sim::resolveEpisode(ep, {}));
   CHECK(r.reason == sim::EndReason::Stop);
   REQUIRE(r.steps.size() == ep.reference_actions.size() + 1);
@@ -90,18 +90,14 @@ TEST_CASE("oracle playback of the Figure 4 episode follows its reference and suc
 }
 
 TEST_CASE("oracle playback without reference actions is a one-line error", "[runner]") {
-  Environment env(worlds::loadWorld(exampleWorld("demo")));
-  sim::Episode ep;
-  ep.episode_id = "bare";
-  ep.start = {{0, -110, 10}, 90};
-  OraclePolicy oracle;
-  try {
-    runEpisode(env, oracle, sim::resolveEpisode(ep, {}));
-    FAIL("accepted an episode without reference actions");
-  } catch (const Error& e) {
-    CHECK(std::string(e.what()) ==
-          "oracle playback needs an episode with reference_actions (episode \"bare\" has none)");
-  }
+  CHECK_THROWS_WITH(
+      OraclePolicy({}, "bare"),
+      "oracle playback needs an episode with reference_actions (episode \"bare\" has none)");
+  PolicyOptions options;
+  CHECK_THROWS_WITH(makePolicy("oracle", options),
+                    "oracle playback needs an episode with reference_actions");
+  options.reference_actions = std::vector<sim::Action>{sim::Action::Stop};
+  CHECK(makePolicy("oracle", options)->name() == "oracle");
 }
 
 namespace {
@@ -110,8 +106,8 @@ class HoverPolicy : public Policy {
  public:
   explicit HoverPolicy(int moves) : moves_(moves) {}
   std::string name() const override { return "test_hover"; }
-  void reset(const sim::Episode& episode) override {
-    instruction = episode.instruction;
+  void reset(const PolicyContext& context) override {
+    instruction = context.instruction;
     left_ = moves_;
   }
   std::optional<sim::Action> act(const Observation&) override {
@@ -131,7 +127,7 @@ const bool kHoverRegistered = registerPolicy("test_hover", [](const PolicyOption
 TEST_CASE("policies are made by name, and a registered one runs like the built-in ones",
           "[runner][policy]") {
   CHECK(kHoverRegistered);
-  CHECK(policyNames() == std::vector<std::string>{"oracle", "script", "test_hover"});
+  CHECK(policyNames() == std::vector<std::string>{"fsd", "oracle", "script", "test_hover"});
   PolicyOptions options;
   options.model_path = "two-moves.safetensors";
   auto policy = makePolicy("test_hover", options);
@@ -150,16 +146,19 @@ TEST_CASE("policies are made by name, and a registered one runs like the built-i
 
   options.script = std::vector<sim::Action>{sim::Action::Stop};
   CHECK(makePolicy("script", options)->name() == "script");
-  CHECK(makePolicy("oracle")->name() == "oracle");
 }
 
 TEST_CASE("an unknown policy, a script without actions, a second registration: one-line errors",
           "[runner][policy]") {
-  CHECK_THROWS_WITH(makePolicy("fsd"), "unknown policy 'fsd' (valid: oracle, script, test_hover)");
+  CHECK_THROWS_WITH(makePolicy("reactive"),
+                    "unknown policy 'reactive' (valid: fsd, oracle, script, test_hover)");
   CHECK_THROWS_WITH(makePolicy("script"), "policy 'script' needs a `script` of actions");
+  CHECK_THROWS_WITH(makePolicy("fsd"), "policy 'fsd' needs a `model` file");
   CHECK_THROWS_WITH(
       registerPolicy("oracle",
-                     [](const PolicyOptions&) { return std::make_unique<OraclePolicy>(); }),
+                     [](const PolicyOptions&) {
+                       return std::make_unique<ScriptPolicy>(std::vector<sim::Action>{});
+                     }),
       "policy 'oracle' is registered twice");
 }
 

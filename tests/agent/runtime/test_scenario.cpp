@@ -79,7 +79,18 @@ TEST_CASE("bad scenario files get one-line errors naming the field", "[scenario]
         "dir/s.json: /start/position: expected an array of 3 numbers, got an array of 2 items");
   CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
       "start": {"position": [0, 0, 1]}})") ==
-        "dir/s.json: /: expected exactly one of `script`, `episode` or `policy`, got 0 of them");
+        "dir/s.json: /: expected a `script` or a `policy` (with or without an `episode`), or an "
+        "`episode` alone, got none of them");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}, "script": ["stop"], "policy": "fsd"})") ==
+        "dir/s.json: /: expected a `script` or a `policy` (with or without an `episode`), or an "
+        "`episode` alone, got both `script` and `policy`");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}, "script": ["stop"], "seed": 3})") ==
+        "dir/s.json: /seed: expected no seed without a `policy`, got 3");
+  CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 1]}, "policy": "fsd", "seed": -1})") ==
+        "dir/s.json: /seed: expected an integer from 0 to 9007199254740992, got -1");
   CHECK(errorOf(R"({"schema": "fsdvln.scenario/1", "world": "w.json", "script": []})") ==
         "dir/s.json: /start: expected a start {position, yaw_deg} (only an episode may leave it "
         "out), got nothing (the field is missing)");
@@ -144,4 +155,34 @@ TEST_CASE("a scenario resolves to one episode: its own fields over the episode's
   CHECK(g.episode.max_steps == 9);
   CHECK(g.episode.start.position.z == 30);
   CHECK_FALSE(g.goal());
+}
+
+TEST_CASE("a policy with its model flies with or without an episode, and a script may take one",
+          "[scenario]") {
+  const Scenario withEpisode = parseScenario(R"({"schema": "fsdvln.scenario/1",
+      "policy": "fsd", "model": "../models/m.safetensors", "seed": 7,
+      "episode": {"file": "ds/train.jsonl", "index": 2}})",
+                                             "dir/s.json");
+  CHECK(*withEpisode.policy == "fsd");
+  CHECK(withEpisode.model_path == "models/m.safetensors");
+  CHECK(*withEpisode.seed == 7);
+  REQUIRE(withEpisode.episode);
+  CHECK(withEpisode.episode->index == 2);
+  const std::string text = scenarioToJson(withEpisode);
+  CHECK(text.find("\"seed\": 7") != std::string::npos);
+  CHECK(scenarioToJson(parseScenario(text, "dir/s.json")) == text);
+
+  const Scenario own = parseScenario(R"({"schema": "fsdvln.scenario/1", "world": "w.json",
+      "start": {"position": [0, 0, 10]}, "instruction": "fly forward", "policy": "fsd",
+      "model": "m.safetensors"})",
+                                     "dir/s.json");
+  CHECK_FALSE(own.episode);
+  CHECK_FALSE(own.seed);
+  CHECK(own.model_path == "dir/m.safetensors");
+
+  const Scenario scripted = parseScenario(R"({"schema": "fsdvln.scenario/1",
+      "episode": {"file": "ds/train.jsonl"}, "script": ["stop"]})",
+                                          "dir/s.json");
+  CHECK(scripted.script);
+  CHECK(scripted.episode);
 }

@@ -1,0 +1,14 @@
+// The agent config as a JSON value, for writers that put it inside a larger document
+// (`fsdvln model info --json`). Include from .cpp files only: it pulls in nlohmann/json through
+// core/json_reader.h.
+#pragma once
+
+#include "agent/model/config.h"
+#include "core/json_reader.h"
+
+namespace fsd::agent::model {
+
+// The object configJson prints: schema, slow, fast, unknown fields.
+json::Json configToJson(const Config& config);
+
+}  // namespace fsd::agent::model

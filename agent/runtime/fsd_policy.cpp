@@ -1,0 +1,86 @@
+#include "agent/runtime/fsd_policy.h"
+
+#include <opencv2/core.hpp>
+#include <stdexcept>
+
+#include "core/error.h"
+#include "core/random.h"
+#include "instructions/tokenizer.h"
+
+namespace fsd::agent {
+
+namespace {
+
+fast::UavPose uavPose(const worlds::Vec3& position, double yaw_deg) {
+  // Altitude above the ground plane z = 0 (DESIGN.md), as the step records give it.
+  return {position, worlds::degToRad(yaw_deg), position.z};
+}
+
+}  // namespace
+
+FsdPolicy::FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed)
+    : model_(std::move(model)), seed_(seed), fast_(model_->fastInference()) {}
+
+std::optional<worlds::CameraConfig> FsdPolicy::camera() const {
+  worlds::CameraConfig c;
+  c.width = c.height = model_->config().slow.image_size;
+  return c;
+}
+
+void FsdPolicy::reset(const PolicyContext& context) {
+  text_ = model_->net.slow.encodeText(model_->tokenize(context.instruction));
+  const slow::Config& sc = model_->config().slow;
+  buffer_ = std::make_unique<slow::VlsfBuffer>(sc.dim, sc.queries);
+  tracker_.reset(uavPose(context.start.position, context.start.yaw_deg));
+  chunk_.clear();
+  version_ = 0;
+}
+
+std::optional<sim::Action> FsdPolicy::act(const Observation& obs) {
+  if (!buffer_) throw std::logic_error("FsdPolicy::act before reset");
+  const sim::StepRecord& r = *obs.record;
+  // The runner asks at every waypoint in order, so the record's action is the one executed last.
+  if (r.step > 0) tracker_.update(*r.action, uavPose(r.position, r.yaw_deg));
+  if (r.step != int(tracker_.actions().size()))
+    throw std::logic_error("FsdPolicy::act: step " + std::to_string(r.step) + " after " +
+                           std::to_string(tracker_.actions().size()) + " actions");
+  if (chunk_.empty()) {
+    if (!obs.rgb) throw std::logic_error("FsdPolicy::act without a frame");
+    const cv::Mat& m = *obs.rgb;
+    const nn::Mat<float> vl =
+        model_->net.slow.encodeFrame(text_, {m.data, m.cols, m.rows, long(m.step)});
+    buffer_->publish(vl, r.step, r.sim_time_s);
+    // Synchronous: the version just published is the newest, and the fast system takes it.
+    if (buffer_->readIfNewer(version_, snapshot_)) {
+      fast_.setContext(snapshot_.tokens, snapshot_.version);
+      version_ = snapshot_.version;
+    }
+    const fast::FastInference::Chunk chunk = fast_.sample(
+        tracker_.features(), tracker_.actions(), mixSeed(seed_, std::uint64_t(r.step)));
+    chunk_.assign(chunk.actions.begin(), chunk.actions.end());
+  }
+  const sim::Action next = chunk_.front();
+  chunk_.pop_front();
+  return next;
+}
+
+std::optional<std::uint64_t> FsdPolicy::vlsfVersion() const {
+  if (version_ == 0) return std::nullopt;
+  return version_;
+}
+
+std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
+  if (options.model_path.empty()) throw Error("policy 'fsd' needs a `model` file");
+  auto model = std::make_shared<const model::FsdModel>(model::FsdModel::load(options.model_path));
+  if (!options.dataset_vocab_path.empty()) {
+    model->checkVocabulary(instructions::Tokenizer::load(options.dataset_vocab_path),
+                           options.model_path, options.dataset_vocab_path);
+  }
+  return std::make_unique<FsdPolicy>(std::move(model), options.seed);
+}
+
+namespace {
+const bool kFsdRegistered = registerPolicy("fsd", makeFsdPolicy);
+}  // namespace
+
+}  // namespace fsd::agent
