@@ -7,6 +7,7 @@
 #include "bench/suite.h"
 #include "core/files.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
 
 namespace {
 
@@ -30,6 +31,7 @@ void addSuite(CLI::App& parent, const fsd::bench::Suite& suite) {
                     "world file to measure instead of the shipped ones (repeatable)");
   }
   cmd->callback([args, run = suite.run] {
+    if (!args->out.empty()) fsd::tools::checkOutputFile(args->out);
     fsd::bench::BenchOptions options;
     options.repeats = args->repeats;
     options.quick = args->quick;

@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "instructions/dataset.h"
 #include "tools/command.h"
+#include "tools/parse_args.h"
 
 namespace {
 
@@ -62,7 +63,8 @@ void setupDatasetBuild(CLI::App& parent) {
                   "share of episodes in unseen-style worlds")
       ->capture_default_str();
   cmd->add_option("--threads", config.threads, "worker threads (the result does not depend on it)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(fsd::tools::integerFrom(1, 64));
   cmd->add_flag("--force", config.force, "replace an existing output folder");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
   cmd->add_option("--out", config.out, "output folder (must not exist unless --force)")->required();
@@ -70,18 +72,19 @@ void setupDatasetBuild(CLI::App& parent) {
     fsd::instructions::DatasetConfig c = args->config;
     const auto style = fsd::worlds::parseStyle(args->unseen);
     if (!style) {
-      throw fsd::Error("--unseen-style: expected one of " + fsd::worlds::styleWords() + ", got \"" +
-                       args->unseen + "\"");
-    }
-    if (c.threads < 1 || c.threads > 64) {
-      throw fsd::Error("--threads: expected 1 to 64, got " + std::to_string(c.threads));
+      throw fsd::tools::FlagError("--unseen-style: expected one of " + fsd::worlds::styleWords() +
+                                  ", got \"" + fsd::printable(args->unseen, 200) + "\"");
     }
     c.unseen_style = *style;
     ProgressBar bar("building");
     fsd::instructions::ProgressFn progress;
     if (!args->quiet) progress = [&bar](long long d, long long t) { bar(d, t); };
     const auto t0 = std::chrono::steady_clock::now();
-    const auto s = fsd::instructions::buildDataset(c, progress);
+    // buildDataset checks its config before it reads or writes anything.
+    const auto s = fsd::tools::fieldsAsFlags(
+        {{"--episodes", "--episodes"},
+         {"split fractions", "--val-seen-fraction + --val-unseen-fraction"}},
+        [&] { return fsd::instructions::buildDataset(c, progress); });
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     for (const auto& w : s.warnings) fsd::warn(w);
@@ -89,8 +92,8 @@ void setupDatasetBuild(CLI::App& parent) {
     std::snprintf(line, sizeof line,
                   "%s: %lld train, %lld val_seen, %lld val_unseen episodes; vocabulary %zu tokens; "
                   "%lld attempts; %.1f s",
-                  c.out.c_str(), s.counts[0], s.counts[1], s.counts[2], s.vocab_size,
-                  s.counters.attempts, secs);
+                  fsd::printable(c.out).c_str(), s.counts[0], s.counts[1], s.counts[2],
+                  s.vocab_size, s.counters.attempts, secs);
     fsd::tools::printLine(line);
   });
 }

@@ -3,6 +3,7 @@
 
 #include "instructions/dataset.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
 
 namespace {
 
@@ -18,11 +19,12 @@ void setupDatasetStats(CLI::App& parent) {
   cmd->add_option("DIR", args->dir, "data set folder (from dataset build)")->required();
   cmd->add_option("--out", args->png, "also draw the histograms into this PNG");
   cmd->callback([args] {
+    if (!args->png.empty()) fsd::tools::checkOutputFile(args->png);
     const auto s = fsd::instructions::datasetStatistics(args->dir);
-    std::cout << fsd::instructions::statisticsText(s) << std::flush;
+    fsd::tools::printText(fsd::instructions::statisticsText(s));
     if (!args->png.empty()) {
       fsd::instructions::writeStatisticsPng(s, args->png);
-      fsd::tools::printLine("wrote " + args->png);
+      fsd::tools::printText("wrote " + args->png + "\n");
     }
   });
 }

@@ -1,5 +1,6 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <optional>
 
 #include "agent/runtime/fly_session.h"
 #include "tools/command.h"
@@ -31,11 +32,14 @@ void setupFly(CLI::App& parent) {
     config.world_file = args->world;
     config.out_dir = args->out;
     config.clearance_warning_m = args->warn_m;
+    std::optional<fsd::sim::FilePose> start;
+    if (!args->start.empty()) start = fsd::tools::parsePose("--start", args->start);
+    fsd::tools::fieldsAsFlags({{"fly: clearance_warning_m", "--warn"}},
+                              [&] { fsd::agent::validateFlyConfig(config); });
     auto world = fsd::worlds::loadWorld(args->world);
-    config.start = args->start.empty() ? fsd::agent::defaultFlyStart(world)
-                                       : fsd::tools::parsePose("--start", args->start);
+    config.start = start ? *start : fsd::agent::defaultFlyStart(world);
     fsd::agent::FlySession session(std::move(world), config);
-    session.run(std::cin, std::cout);
+    session.run(std::cin, std::cout, &std::cerr);
   });
 }
 

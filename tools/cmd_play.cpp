@@ -4,7 +4,9 @@
 #include <iostream>
 
 #include "agent/runtime/play.h"
+#include "core/error.h"
 #include "tools/command.h"
+#include "tools/parse_args.h"
 
 namespace {
 
@@ -32,7 +34,8 @@ void setupPlay(CLI::App& parent) {
     options.out_dir = args->out;
     options.video = args->video;
     options.force = args->force;
-    options.convention = fsd::sim::requireConvention(args->metrics);
+    options.convention = fsd::tools::asFlagError(
+        "--metrics", [&] { return fsd::sim::requireConvention(args->metrics); });
     const bool tty = isatty(STDERR_FILENO);
     if (!args->quiet && tty) {
       options.progress = [](const std::string& line) {
@@ -42,7 +45,8 @@ void setupPlay(CLI::App& parent) {
     const auto scenario = fsd::agent::loadScenario(args->scenario);
     const auto report = fsd::agent::playScenario(scenario, options);
     if (!args->quiet && tty) std::cerr << "\n";
-    fsd::tools::printLine("play: " + report.summary);
+    // The summary names the building hit by its id, from the world file.
+    fsd::tools::printLine(fsd::printable("play: " + report.summary));
   });
 }
 

@@ -1,6 +1,7 @@
 // `fsdvln sim run`: step a UAV through a world from the shell, one step record per line, then
 // the summary line (DESIGN.md).
 #include <CLI/CLI.hpp>
+#include <climits>
 #include <memory>
 
 #include "core/error.h"
@@ -27,19 +28,27 @@ void setupSimRun(CLI::App& parent) {
                   "descend, forward_6, forward_9); default: the episode's reference actions");
   cmd->add_option("--goal", a->goal, "goal position x,y,z: adds metrics to the summary");
   CLI::Option* radius = cmd->add_option("--radius", a->radius_m,
-                                        "goal radius in metres (default 20, or the episode's)");
+                                        "goal radius in metres (default 20, or the episode's)")
+                            ->check(fsd::tools::positiveNumber());
   cmd->add_option("--episode", a->episode, "episode file (fsdvln.episode/1 JSON lines)");
-  cmd->add_option("--index", a->index, "0-based episode index in --episode (default 0)");
+  CLI::Option* index =
+      cmd->add_option("--index", a->index, "0-based episode index in --episode (default 0)")
+          ->check(fsd::tools::integerFrom(0, INT_MAX));
   cmd->add_option("--metrics", a->metrics,
                   "metrics convention: textbook, aerialvln, openfly, citynav, traveluav");
-  cmd->callback([a, radius] {
+  cmd->callback([a, radius, index] {
     namespace sim = fsd::sim;
-    const sim::MetricConvention convention = sim::requireConvention(a->metrics);
-    std::optional<sim::Episode> episode;
-    if (!a->episode.empty()) episode = sim::loadEpisode(a->episode, a->index);
-    // Flags are checked in this order so that a run with several bad ones names the same first.
-    if (a->world.empty() && !episode) {
-      throw fsd::Error("sim run: expected --world FILE or --episode FILE");
+    using fsd::tools::FlagError;
+    // Every flag is checked before the episode is read, in this order, so that a run with
+    // several bad ones always names the same first.
+    const sim::MetricConvention convention =
+        fsd::tools::asFlagError("--metrics", [&] { return sim::requireConvention(a->metrics); });
+    const bool with_episode = !a->episode.empty();
+    if (a->world.empty() && !with_episode) {
+      throw FlagError("sim run: expected --world FILE or --episode FILE");
+    }
+    if (index->count() > 0 && !with_episode) {
+      throw FlagError("--index: needs --episode FILE, the file it indexes");
     }
     sim::EpisodeOverrides flags;
     if (!a->world.empty()) {
@@ -48,20 +57,27 @@ void setupSimRun(CLI::App& parent) {
     }
     if (!a->start.empty()) {
       flags.start = fsd::tools::parsePose("--start", a->start);
-    } else if (!episode) {
-      throw fsd::Error("sim run: expected --start x,y,z,yaw_deg (or --episode FILE)");
+    } else if (!with_episode) {
+      throw FlagError("sim run: expected --start x,y,z,yaw_deg (or --episode FILE)");
     }
     std::optional<std::vector<sim::Action>> actions;
     if (!a->actions.empty()) {
-      actions = sim::requireActionList(a->actions);
-    } else if (!episode || episode->reference_actions.empty()) {
-      throw fsd::Error("sim run: expected --actions a,b,c (or an episode with reference_actions)");
+      actions =
+          fsd::tools::asFlagError("--actions", [&] { return sim::requireActionList(a->actions); });
+    } else if (!with_episode) {
+      throw FlagError("sim run: expected --actions a,b,c (or an episode with reference_actions)");
     }
     if (!a->goal.empty()) {
       const auto g = fsd::tools::parseNumberList("--goal", a->goal, 3, "x,y,z");
       flags.goal = sim::Goal{{g[0], g[1], g[2]}, a->radius_m};
     } else if (radius->count() > 0) {
+      if (!with_episode) throw FlagError("--radius: needs --goal x,y,z or --episode FILE");
       flags.goal_radius_m = a->radius_m;
+    }
+    std::optional<sim::Episode> episode;
+    if (with_episode) episode = sim::loadEpisode(a->episode, a->index);
+    if (!actions && episode->reference_actions.empty()) {
+      throw FlagError("sim run: expected --actions a,b,c (or an episode with reference_actions)");
     }
     const sim::ResolvedEpisode run = sim::resolveEpisode(std::move(episode), flags);
 

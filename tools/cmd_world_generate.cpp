@@ -3,6 +3,8 @@
 
 #include "core/error.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
+#include "tools/parse_args.h"
 #include "worlds/generator.h"
 #include "worlds/world_json.h"
 
@@ -25,17 +27,14 @@ void setupWorldGenerate(CLI::App& parent) {
   cmd->callback([args] {
     const auto style = fsd::worlds::parseStyle(args->style);
     if (!style) {
-      throw fsd::Error("--style: expected one of " + fsd::worlds::styleWords() + ", got \"" +
-                       args->style + "\"");
+      throw fsd::tools::FlagError("--style: expected one of " + fsd::worlds::styleWords() +
+                                  ", got \"" + fsd::printable(args->style, 200) + "\"");
     }
     fsd::worlds::GeneratorConfig config = args->config;
-    if (!(config.size_m >= 100 && config.size_m <= 3000)) {
-      char got[64];
-      std::snprintf(got, sizeof got, "%g", config.size_m);
-      throw fsd::Error(std::string("--size: expected a number from 100 to 3000 metres, got ") +
-                       got);
-    }
     config.style = *style;
+    fsd::tools::fieldsAsFlags({{"generator: size", "--size"}},
+                              [&] { fsd::worlds::validateGeneratorConfig(config); });
+    fsd::tools::checkOutputFile(args->out);
     const fsd::worlds::World world = fsd::worlds::generateWorld(config);
     fsd::worlds::saveWorld(world, args->out);
     std::size_t landmarks = 0;
@@ -43,7 +42,7 @@ void setupWorldGenerate(CLI::App& parent) {
     char line[512];
     std::snprintf(line, sizeof line,
                   "%s: %s, seed %llu, %g x %g m: %zu buildings (%zu landmarks), %zu streets",
-                  args->out.c_str(), args->style.c_str(),
+                  fsd::printable(args->out).c_str(), args->style.c_str(),
                   static_cast<unsigned long long>(config.seed), config.size_m, config.size_m,
                   world.buildings.size(), landmarks, world.streets.size());
     fsd::tools::printLine(line);

@@ -1,6 +1,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "core/error.h"
 #include "tools/command.h"
 #include "worlds/world_info.h"
 #include "worlds/world_json.h"
@@ -18,9 +19,16 @@ void setupWorldInfo(CLI::App& parent) {
   cmd->add_option("FILE", args->file, "world file (fsdvln.world/1)")->required();
   cmd->add_flag("--json", args->json, "print fsdvln.world_info/1 JSON instead of text");
   cmd->callback([args] {
-    const auto world = fsd::worlds::loadWorld(args->file);
-    std::cout << (args->json ? fsd::worlds::worldInfoJson(world, args->file)
-                             : fsd::worlds::worldInfoText(world, args->file));
+    auto world = fsd::worlds::loadWorld(args->file);
+    if (args->json) {
+      std::cout << fsd::worlds::worldInfoJson(world, args->file);
+      return;
+    }
+    // The summary puts the world's name and the landmarks' ids into its lines as they are: a
+    // newline in one would start a line of its own, which printing line by line cannot undo.
+    world.name = fsd::printable(world.name, 200);
+    for (auto& b : world.buildings) b.id = fsd::printable(b.id, 200);
+    fsd::tools::printText(fsd::worlds::worldInfoText(world, args->file));
   });
 }
 

@@ -1,12 +1,15 @@
 // `fsdvln world map`: a world seen from above, as PNG (footprints, streets, landmark labels,
 // scale bar, north arrow); with --episode, the episode's reference path, start and goal.
 #include <CLI/CLI.hpp>
+#include <climits>
 
 #include "agent/runtime/run_pictures.h"
 #include "render/image_io.h"
 #include "render/top_down_map.h"
 #include "sim/episode.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
+#include "tools/parse_args.h"
 #include "worlds/world_json.h"
 
 namespace {
@@ -29,9 +32,20 @@ void setupWorldMap(CLI::App& parent) {
   cmd->add_flag("--no-labels", args->no_labels, "leave out the landmark labels");
   cmd->add_option("--episode", args->episode,
                   "episode file (fsdvln.episode/1): draw its reference path, start and goal");
-  cmd->add_option("--index", args->index, "0-based episode index in --episode (default 0)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->callback([args] {
+  // NONNEGATIVE is what --help showed with CLI::NonNegativeNumber, whose message quoted 1.8e308.
+  CLI::Option* index =
+      cmd->add_option("--index", args->index, "0-based episode index in --episode (default 0)")
+          ->check(fsd::tools::integerFrom(0, INT_MAX, "NONNEGATIVE"));
+  cmd->callback([args, index] {
+    if (args->episode.empty() && index->count() > 0) {
+      throw fsd::tools::FlagError("--index: needs --episode FILE, the file it indexes");
+    }
+    if (!args->episode.empty() && args->no_labels) {
+      // An episode map is drawn with its landmarks' labels, which say what the instruction names.
+      throw fsd::tools::FlagError(
+          "--no-labels: not with --episode (an episode map keeps its labels)");
+    }
+    fsd::tools::checkOutputFile(args->out);
     const auto world = fsd::worlds::loadWorld(args->world);
     if (!args->episode.empty()) {
       const auto episode = fsd::sim::loadEpisode(args->episode, args->index);

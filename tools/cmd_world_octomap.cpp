@@ -6,6 +6,8 @@
 #include "core/text.h"
 #include "sim/occupancy.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
+#include "tools/parse_args.h"
 #include "worlds/geometry.h"
 #include "worlds/world_json.h"
 
@@ -23,14 +25,17 @@ void setupWorldOctomap(CLI::App& parent) {
   cmd->add_option("--out", a->out, "output file, OctoMap binary (.bt)")->required();
   cmd->add_option("--resolution", a->occupancy.resolution_m,
                   fsd::format("voxel size in metres (default %g)", a->occupancy.resolution_m))
-      ->check(CLI::PositiveNumber);
+      ->check(fsd::tools::positiveNumber("POSITIVE"));  // the help text of CLI::PositiveNumber
   cmd->callback([a] {
+    fsd::tools::checkOutputFile(a->out);
     const auto world = fsd::worlds::loadWorld(a->world);
-    const fsd::sim::OccupancyMap map(fsd::worlds::decompose(world), a->occupancy);
+    const fsd::sim::OccupancyMap map = fsd::tools::fieldsAsFlags(
+        {{"octree resolution", "--resolution"}},
+        [&] { return fsd::sim::OccupancyMap(fsd::worlds::decompose(world), a->occupancy); });
     map.writeBinary(a->out);
     char line[256];
     std::snprintf(line, sizeof line, "%s: %zu occupied voxels at %g m, %.1f MB in memory",
-                  a->out.c_str(), map.occupiedLeaves(), a->occupancy.resolution_m,
+                  fsd::printable(a->out).c_str(), map.occupiedLeaves(), a->occupancy.resolution_m,
                   static_cast<double>(map.memoryBytes()) / 1e6);
     fsd::tools::printLine(line);
   });

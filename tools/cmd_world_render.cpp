@@ -8,6 +8,7 @@
 #include "render/image_io.h"
 #include "render/scene_renderer.h"
 #include "tools/command.h"
+#include "tools/outputs.h"
 #include "tools/parse_args.h"
 #include "worlds/world_json.h"
 
@@ -43,28 +44,41 @@ void setupWorldRender(CLI::App& parent) {
     const auto size = fsd::tools::parseNumberList("--size", args->size, 2, "WxH", 'x');
     if (size[0] < 1 || size[1] < 1 || size[0] > 8192 || size[1] > 8192 ||
         size[0] != std::floor(size[0]) || size[1] != std::floor(size[1])) {
-      throw fsd::Error("--size: expected whole numbers from 1 to 8192, got '" + args->size + "'");
+      throw fsd::tools::FlagError("--size: expected whole numbers from 1 to 8192, got '" +
+                                  fsd::printable(args->size, 200) + "'");
     }
     fsd::worlds::CameraConfig cc = args->camera;
     cc.width = static_cast<int>(size[0]);
     cc.height = static_cast<int>(size[1]);
-    const fsd::worlds::Camera camera(cc);
+    const fsd::worlds::Camera camera =
+        fsd::tools::fieldsAsFlags({{"camera: fov_deg", "--fov"},
+                                   {"camera: pitch_deg", "--pitch"},
+                                   {"camera: max_range", "--max-range"}},
+                                  [&] { return fsd::worlds::Camera(cc); });
+    // Every path is checked before the world is read, and nothing is renamed into place until
+    // every image was written: a bad --depth leaves no --out behind.
+    fsd::tools::OutputFiles outputs;
+    const std::string out = outputs.add("--out", args->out);
+    const std::string depth = args->depth.empty() ? "" : outputs.add("--depth", args->depth);
+    const std::string depth_mm =
+        args->depth_mm.empty() ? "" : outputs.add("--depth-mm", args->depth_mm);
     const auto world = fsd::worlds::loadWorld(args->world);
 
     auto context = fsd::render::GlContext::create();
     fsd::render::SceneRendererConfig rc;
     if (args->no_fog) rc.fog_distance_m = 0;
     fsd::render::SceneRenderer renderer(world, rc);
-    const bool want_depth = !args->depth.empty() || !args->depth_mm.empty();
+    const bool want_depth = !depth.empty() || !depth_mm.empty();
     const fsd::worlds::Pose p{pose.position, fsd::worlds::degToRad(pose.yaw_deg)};
     const fsd::render::Frame frame = renderer.render(camera, p, want_depth);
-    fsd::render::writePng(args->out, frame.rgb);
-    if (!args->depth.empty()) {
-      fsd::render::writePng(args->depth, fsd::render::colorizeDepth(frame.depth, cc.max_range));
+    fsd::render::writePng(out, frame.rgb);
+    if (!depth.empty()) {
+      fsd::render::writePng(depth, fsd::render::colorizeDepth(frame.depth, cc.max_range));
     }
-    if (!args->depth_mm.empty()) {
-      fsd::render::writePng(args->depth_mm, fsd::render::depthToMillimetres(frame.depth));
+    if (!depth_mm.empty()) {
+      fsd::render::writePng(depth_mm, fsd::render::depthToMillimetres(frame.depth));
     }
+    outputs.commit();
   });
 }
 

@@ -19,6 +19,12 @@ bool registerCommand(const char* group, int order, SetupFn setup);
 
 // Prints a line of text to stdout and flushes, so that a pipe sees progress as it happens.
 void printLine(const std::string& line);
+// Prints text for people that carries what came from a file (ids, names): each line through
+// fsd::printable, so that no escape code reaches the terminal and no line runs on for megabytes.
+// A newline inside a field cannot be told from the line breaks here: make such fields printable
+// before the text is put together. JSON needs neither: the JSON writer escapes control
+// characters itself.
+void printText(const std::string& text);
 
 }  // namespace fsd::tools
 

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "tools/command.h"
+#include "tools/parse_args.h"
 
 namespace fsd::tools {
 namespace {
@@ -45,6 +46,18 @@ bool registerCommand(const char* group, int order, SetupFn setup) {
 
 void printLine(const std::string& line) {
   std::cout << line << '\n' << std::flush;
+}
+
+void printText(const std::string& text) {
+  std::string out;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    const std::size_t end = std::min(text.find('\n', begin), text.size());
+    out += fsd::printable(text.substr(begin, end - begin));
+    if (end < text.size()) out += '\n';
+    begin = end + 1;
+  }
+  std::cout << out << std::flush;
 }
 
 namespace {
@@ -110,6 +123,7 @@ int main(int argc, char** argv) {
     }
     e.setup(*parent);
   }
+  checkEveryFlag(app);
 
   const int code = run(app, argc, argv);
   if (const std::size_t dropped = fsd::warningsDropped()) {

@@ -40,7 +40,19 @@ std::string compass(double dx, double dy) {
   return names[static_cast<int>(std::floor((deg + 22.5) / 45.0)) % 8];
 }
 
+// What the input or a file said, echoed back: printable and short.
+std::string echo(const std::string& text) {
+  return printable(text, 120);
+}
+
 }  // namespace
+
+void validateFlyConfig(const FlyConfig& c) {
+  if (!(std::isfinite(c.clearance_warning_m) && c.clearance_warning_m > 0)) {
+    throw Error("fly: clearance_warning_m: expected a finite number of metres > 0, got " +
+                format("%g", c.clearance_warning_m));
+  }
+}
 
 sim::FilePose defaultFlyStart(const worlds::World& world) {
   sim::FilePose p;
@@ -75,6 +87,7 @@ bool flyKeyAction(const std::string& word, sim::Action* action) {
 
 FlySession::FlySession(worlds::World world, FlyConfig config)
     : config_(std::move(config)), env_(std::move(world), config_.env) {
+  validateFlyConfig(config_);
   replay();
 }
 
@@ -100,7 +113,7 @@ std::string FlySession::helpText() {
 
 std::string FlySession::banner() {
   const sim::StepRecord& r = env_.sim().last();
-  std::string out = "fsdvln fly: " + config_.world_file + ", " +
+  std::string out = "fsdvln fly: " + printable(config_.world_file) + ", " +
                     std::to_string(env_.world().buildings.size()) +
                     " buildings. Type help for the keys.\n";
   out += "start " + fmtPos(r.position) + " yaw " + fixed(r.yaw_deg) + "\n";
@@ -117,8 +130,9 @@ std::string FlySession::moveReport(const sim::StepRecord& r) const {
   if (r.collided && r.contact) {
     const worlds::Building* b = env_.world().find(r.contact->building);
     out += "collision: hit " +
-           (b ? b->id + " (" + worlds::describe(*b) + ")" : std::string("the ground")) + " at " +
-           fmtPos(r.contact->point) + "; the flight has ended (undo to go back)\n";
+           (b ? echo(b->id) + " (" + printable(worlds::describe(*b), 400) + ")"
+              : std::string("the ground")) +
+           " at " + fmtPos(r.contact->point) + "; the flight has ended (undo to go back)\n";
   } else if (r.done) {
     out += std::string("the flight has ended: ") + sim::toString(r.reason) + " (undo to go back)\n";
   } else if (r.clearance_m && *r.clearance_m < config_.clearance_warning_m) {
@@ -147,16 +161,23 @@ std::string FlySession::statusText() const {
   const std::size_t n = std::min<std::size_t>(3, nearest.size());
   for (std::size_t i = 0; i < n; ++i) {
     const worlds::Building& b = env_.world().buildings[nearest[i].second];
-    out += "  " + b.id + " " + fixed(nearest[i].first) + " m " +
+    out += "  " + echo(b.id) + " " + fixed(nearest[i].first) + " m " +
            compass(b.center.x - r.position.x, b.center.y - r.position.y) + ": " +
-           worlds::describe(b) + "\n";
+           printable(worlds::describe(b), 400) + "\n";
   }
   if (r.done) out += std::string("the flight has ended: ") + sim::toString(r.reason) + "\n";
   return out;
 }
 
 std::string FlySession::picturePath(const std::string& kind) {
-  std::filesystem::create_directories(config_.out_dir);
+  // Made on the first picture, so that a flight without one leaves no folder behind; a folder
+  // that cannot be made fails this picture only, and the flight goes on.
+  std::error_code ec;
+  std::filesystem::create_directories(config_.out_dir, ec);
+  if (!std::filesystem::is_directory(config_.out_dir)) {
+    throw Error(config_.out_dir + ": cannot make the picture folder (--out): " +
+                (ec ? ec.message() : std::string("a file is in the way")));
+  }
   char name[64];
   std::snprintf(name, sizeof name, "%s_%04d.png", kind.c_str(), env_.sim().last().step);
   ++pictures_;
@@ -176,7 +197,7 @@ std::string FlySession::handle(const std::string& raw, bool* quit) {
   try {
     sim::Action action;
     if (flyKeyAction(cmd, &action)) {
-      if (!arg.empty()) return "error: '" + cmd + "' takes no argument\n";
+      if (!arg.empty()) return "error: '" + echo(cmd) + "' takes no argument\n";
       sim::Simulator& s = env_.sim();
       if (s.done()) {
         return "the flight has ended (" + std::string(sim::toString(s.last().reason)) +
@@ -234,16 +255,18 @@ std::string FlySession::handle(const std::string& raw, bool* quit) {
       s.camera = config_.env.camera;
       s.camera_given = true;
       saveScenario(s, arg);
-      return "wrote " + arg + " (" + std::to_string(actions_.size()) +
+      return "wrote " + echo(arg) + " (" + std::to_string(actions_.size()) +
              " actions; fsdvln play replays it)\n";
     }
-    return "error: unknown command '" + cmd + "' (type help)\n";
+    return "error: unknown command '" + echo(cmd) + "' (type help)\n";
   } catch (const Error& e) {
-    return std::string("error: ") + e.what() + "\n";
+    return "error: " + printable(e.what()) + "\n";
+  } catch (const std::filesystem::filesystem_error& e) {
+    return "error: " + printable(e.what()) + "\n";
   }
 }
 
-int FlySession::run(std::istream& in, std::ostream& out) {
+int FlySession::run(std::istream& in, std::ostream& out, std::ostream* err) {
   out << banner() << std::flush;
   std::string line;
   while (true) {
@@ -253,7 +276,9 @@ int FlySession::run(std::istream& in, std::ostream& out) {
       break;
     }
     bool quit = false;
-    out << handle(line, &quit) << std::flush;
+    const std::string answer = handle(line, &quit);
+    std::ostream& to = err && answer.rfind("error: ", 0) == 0 ? *err : out;
+    to << answer << std::flush;
     if (quit) break;
   }
   return 0;

@@ -23,14 +23,23 @@ struct FlyConfig {
   EnvironmentConfig env;
 };
 
+// Throws fsd::Error "fly: FIELD: expected ..., got ..." for a config no flight can use: a
+// clearance warning that is not a finite number > 0.
+void validateFlyConfig(const FlyConfig& config);
+
 class FlySession {
  public:
+  // Throws as validateFlyConfig does.
   FlySession(worlds::World world, FlyConfig config);
   ~FlySession();
 
-  // Reads commands until `quit` or the end of the input; returns the exit code (0).
-  int run(std::istream& in, std::ostream& out);
-  // Handles one command line and returns the answer (lines ending in '\n'); sets *quit.
+  // Reads commands until `quit` or the end of the input; returns the exit code (0). Answers go
+  // to `out`, those that are errors ("error: ...") to `err` when given, so that a pipe's reader
+  // can tell them apart; the flight goes on after an error either way.
+  int run(std::istream& in, std::ostream& out, std::ostream* err = nullptr);
+  // Handles one command line and returns the answer (lines ending in '\n'); sets *quit. What
+  // came from the world file or the input line is made printable (fsd::printable) and cut, so
+  // that a building id cannot forge a line or send escape codes to the terminal.
   std::string handle(const std::string& line, bool* quit);
   // The greeting: where the UAV is and how to get help.
   std::string banner();

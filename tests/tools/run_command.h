@@ -26,13 +26,17 @@ inline std::string slurp(const std::filesystem::path& p) {
   return ss.str();
 }
 
-// `args` is appended to the binary's path as shell words; `input` is fed to stdin.
-inline CommandResult runFsdvln(const std::string& args, const std::string& input = "") {
+// `args` is appended to the binary's path as shell words; `input` is fed to stdin. With
+// `timeout_s`, a run that takes longer is killed (exit code 124), so that a case that used to
+// hang fails instead of stalling the suite.
+inline CommandResult runFsdvln(const std::string& args, const std::string& input = "",
+                               int timeout_s = 0) {
   const TempDir dir("e2e");
   const std::string in = dir / "in", out = dir / "out", err = dir / "err";
   std::ofstream(in) << input;
+  const std::string limit = timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : "";
   const std::string cmd =
-      "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
+      limit + "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

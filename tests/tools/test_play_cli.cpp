@@ -51,7 +51,7 @@ TEST_CASE("play: bad scenarios and flags are one-line errors with nothing writte
   CHECK_FALSE(fs::exists(out));
   const auto conv = runFsdvln("play " + sourcePath("scenarios/demo.json") + " --out " +
                               out.string() + " --metrics nasa");
-  CHECK(conv.exit_code == 1);
+  CHECK(conv.exit_code == 2);
   CHECK(countLines(conv.err) == 1);
   CHECK_FALSE(fs::exists(out));
   fs::remove(scenario);
@@ -80,16 +80,18 @@ TEST_CASE("fly reads commands from a pipe and keeps going after a bad one", "[cl
   CHECK(r.exit_code == 0);
   CHECK(r.out.find("step 1 ascend: (0.0, -110.0, 5.0)") != std::string::npos);
   CHECK(r.out.find("step 2 forward_9: (0.0, -101.0, 5.0)") != std::string::npos);
-  CHECK(r.out.find("error: unknown command 'jump' (type help)") != std::string::npos);
-  CHECK(r.out.find("error: 'forward_9' takes no argument") != std::string::npos);
+  // Errors go to stderr, one line each, and the flight goes on.
+  CHECK(r.err ==
+        "error: unknown command 'jump' (type help)\n"
+        "error: 'forward_9' takes no argument\n");
   CHECK(r.out.find("pose (0.0, -101.0, 5.0)") != std::string::npos);
   CHECK(r.out.find("bye") != std::string::npos);
   const auto bad = runFsdvln(
       "fly --world " + sourcePath("worlds/examples/demo.json") + " --start 0,-110", "quit\n");
-  CHECK(bad.exit_code == 1);
+  CHECK(bad.exit_code == 2);
   CHECK(bad.err ==
         "fsdvln: error: --start: expected x,y,z,yaw_deg (4 numbers separated by ','), "
-        "got '0,-110'\n");
+        "got '0,-110' (see --help)\n");
   fs::remove_all(pictures);
 }
 

@@ -31,6 +31,14 @@ TEST_CASE("world render writes the frame and its depth as PNG", "[gl]") {
   CHECK(millimetres.at<std::uint16_t>(2, 80) == 65535);
   CHECK(millimetres.at<std::uint16_t>(119, 80) < 30000);  // the ground just ahead
   CHECK(fs::exists(depth));
+  // The three images were written under temporary names and renamed: none is left.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    INFO(e.path());
+    CHECK(e.path().filename().string()[0] != '.');
+    ++files;
+  }
+  CHECK(files == 3);
 }
 
 TEST_CASE("world render refuses bad poses and sizes with one line and writes nothing", "[gl]") {

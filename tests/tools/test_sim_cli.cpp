@@ -33,9 +33,10 @@ TEST_CASE("sim run: a collision still exits 0, bad input is a one-line error", "
   CHECK(hit.out.find("\"reason\":\"collision\",\"ignored\":1") != std::string::npos);
 
   const auto bad = runFsdvln("sim run" + world + " --start 0,0,10,0 --actions forward_9,jump");
-  CHECK(bad.exit_code != 0);
+  CHECK(bad.exit_code == 2);
   CHECK(bad.out.empty());
-  CHECK(bad.err.rfind("fsdvln: error: unknown action 'jump' (valid: stop, forward_3,", 0) == 0);
+  CHECK(bad.err.rfind("fsdvln: error: --actions: unknown action 'jump' (valid: stop, forward_3,",
+                      0) == 0);
   CHECK(fsd::test::countLines(bad.err) == 1);
   const auto start = runFsdvln("sim run" + world + " --start 0,0,10 --actions stop");
   CHECK(start.err.find("--start: expected x,y,z,yaw_deg") != std::string::npos);

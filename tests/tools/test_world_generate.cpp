@@ -30,11 +30,11 @@ TEST_CASE("fsdvln world generate writes the generator's city and refuses bad opt
   std::filesystem::remove(out);
 
   auto style = fsd::test::runFsdvln("world generate --style suburb --seed 5 --out '" + out + "'");
-  CHECK(style.exit_code == 1);
+  CHECK(style.exit_code == 2);
   CHECK(style.err.find("downtown, industrial, park, village, harbor") != std::string::npos);
   auto size =
       fsd::test::runFsdvln("world generate --style park --seed 5 --size 50 --out '" + out + "'");
-  CHECK(size.exit_code == 1);
+  CHECK(size.exit_code == 2);
   CHECK(size.err.find("--size: expected a number from 100 to 3000") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(out));
 }
