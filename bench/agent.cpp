@@ -65,8 +65,7 @@ std::vector<cv::Mat> renderFrames(const BenchWorld& bw, int size, const BenchOpt
                  "ms",
                  repeats,
                  {param("world", bw.name), param("size", std::vector<long long>{size, size}),
-                  param("lp_threads", render::llvmpipeThreads()),
-                  param("readback", "included")}});
+                  param("lp_threads", render::llvmpipeThreads()), param("readback", "included")}});
   return frames;
 }
 
@@ -76,17 +75,18 @@ fast::ProgressTracker flownTracker() {
   fast::ProgressTracker t;
   fast::UavPose p{{0, 0, 2}, 0, 2};
   t.reset(p);
-  const sim::Action moves[] = {sim::Action::Ascend,   sim::Action::Ascend,    sim::Action::Forward9,
-                               sim::Action::Forward9, sim::Action::TurnLeft,  sim::Action::TurnLeft,
-                               sim::Action::Forward6, sim::Action::Forward3,  sim::Action::TurnRight,
+  const sim::Action moves[] = {sim::Action::Ascend,   sim::Action::Ascend,   sim::Action::Forward9,
+                               sim::Action::Forward9, sim::Action::TurnLeft, sim::Action::TurnLeft,
+                               sim::Action::Forward6, sim::Action::Forward3, sim::Action::TurnRight,
                                sim::Action::Forward9};
   for (sim::Action a : moves) {
     if (a == sim::Action::Ascend) p.position.z += 3;
     if (a == sim::Action::TurnLeft) p.yaw_rad += worlds::degToRad(30);
     if (a == sim::Action::TurnRight) p.yaw_rad -= worlds::degToRad(30);
-    const double f = a == sim::Action::Forward3 ? 3 : a == sim::Action::Forward6 ? 6
-                                                  : a == sim::Action::Forward9   ? 9
-                                                                                 : 0;
+    const double f = a == sim::Action::Forward3   ? 3
+                     : a == sim::Action::Forward6 ? 6
+                     : a == sim::Action::Forward9 ? 9
+                                                  : 0;
     p.position.x += f * std::cos(p.yaw_rad);
     p.position.y += f * std::sin(p.yaw_rad);
     p.altitude_m = p.position.z;
@@ -133,8 +133,8 @@ void benchModel(const std::string& sizes, const agent::model::Config& config,
   int i = 0;
   nn::Mat<float> vl;
   const int repeats = options.repeatsOr(201);
-  const auto slowMs =
-      timeRepeatsCpu(repeats, [&] { vl = m.net.slow.encodeFrame(text, view(i++)); }, cpu);
+  const auto slowMs = timeRepeatsCpu(
+      repeats, [&] { vl = m.net.slow.encodeFrame(text, view(i++)); }, cpu);
   result("agent.slow_ms", slowMs, cpu,
          {param("size", std::vector<long long>{sc.image_size, sc.image_size}),
           param("tokens", sc.queries + (sc.image_size / sc.patch) * (sc.image_size / sc.patch)),
@@ -159,8 +159,8 @@ void benchModel(const std::string& sizes, const agent::model::Config& config,
   p.push_back(param("context", "a new VL_sf every call"));
   result("agent.fast_ms", fastMs, cpu, p);
   const auto cachedMs = timeRepeatsCpu(
-      repeats,
-      [&] { fast.sample(tracker.features(), tracker.actions(), mixSeed(1, ++version)); }, cpu);
+      repeats, [&] { fast.sample(tracker.features(), tracker.actions(), mixSeed(1, ++version)); },
+      cpu);
   p = fastParams;
   p.push_back(param("context", "keys/values of the previous call"));
   result("agent.fast_cached_ms", cachedMs, cpu, p);

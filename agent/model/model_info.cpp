@@ -56,14 +56,14 @@ std::string modelInfoText(const FsdModel& model, const std::string& file) {
     line(key, fields);
   }
   const std::int64_t total = model.parameterCount();
-  line("parameters", std::to_string(total) + " (" + fixed(double(total) * kF32Bytes / 1e6, 2) +
-                         " MB as F32)");
+  line("parameters",
+       std::to_string(total) + " (" + fixed(double(total) * kF32Bytes / 1e6, 2) + " MB as F32)");
 
   out += "\n";
   Table parts({{"part", Table::Align::Left}, {"parameters"}, {"share", Table::Align::Right, 0, 2}});
   for (const FsdModel::PartCount& p : model.parameterCounts()) {
-    parts.addRow({p.part, std::to_string(p.params), fixed(100.0 * double(p.params) / double(total)) +
-                                                        " %"});
+    parts.addRow(
+        {p.part, std::to_string(p.params), fixed(100.0 * double(p.params) / double(total)) + " %"});
   }
   parts.addRow({"total", std::to_string(total), "100.0 %"});
   out += parts.text();

@@ -55,8 +55,8 @@ std::optional<sim::Action> FsdPolicy::act(const Observation& obs) {
       fast_.setContext(snapshot_.tokens, snapshot_.version);
       version_ = snapshot_.version;
     }
-    const fast::FastInference::Chunk chunk = fast_.sample(
-        tracker_.features(), tracker_.actions(), mixSeed(seed_, std::uint64_t(r.step)));
+    const fast::FastInference::Chunk chunk = fast_.sample(tracker_.features(), tracker_.actions(),
+                                                          mixSeed(seed_, std::uint64_t(r.step)));
     chunk_.assign(chunk.actions.begin(), chunk.actions.end());
   }
   const sim::Action next = chunk_.front();

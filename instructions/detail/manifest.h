@@ -13,9 +13,9 @@ namespace fsd::instructions::detail {
 
 struct ManifestSplit {
   std::string name;
-  std::string file;      // resolved against the manifest
+  std::string file;  // resolved against the manifest
   long long episodes = 0;
-  std::string pointer;   // of the count, for messages: "/splits/train/episodes"
+  std::string pointer;  // of the count, for messages: "/splits/train/episodes"
 };
 
 struct Manifest {

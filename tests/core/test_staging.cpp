@@ -101,8 +101,9 @@ TEST_CASE("the one --force rule", "[core][staging]") {
   put(dir / "file", "x");
   CHECK(errorOf([&] { fsd::StagingFolder s(dir / "file", kDump, true); }) ==
         dir / "file" + ": expected a folder for a run dump, got a file");
-  CHECK(errorOf([&] { fsd::StagingFolder s(dir / "no/such", kDump, true); })
-            .find("does not exist") != std::string::npos);
+  CHECK(errorOf([&] {
+          fsd::StagingFolder s(dir / "no/such", kDump, true);
+        }).find("does not exist") != std::string::npos);
 }
 
 TEST_CASE("replacing a folder needs its marker's schema, not only its name", "[core][staging]") {
@@ -110,8 +111,9 @@ TEST_CASE("replacing a folder needs its marker's schema, not only its name", "[c
   const std::string out = dir / "run";
   for (const std::string& marker :
        {std::string("{}"), std::string("not json"), std::string("{\"schema\": \"fsdvln.world/1\"}"),
-        std::string("[\"fsdvln.trajectory/1\"]"), std::string("{\"x\": {\"schema\": "
-                                                              "\"fsdvln.trajectory/1\"}}")}) {
+        std::string("[\"fsdvln.trajectory/1\"]"),
+        std::string("{\"x\": {\"schema\": "
+                    "\"fsdvln.trajectory/1\"}}")}) {
     INFO(marker);
     put(out + "/trajectory.json", marker);
     put(out + "/frames/0000.png", "png");
@@ -135,9 +137,12 @@ TEST_CASE("replacing a folder never deletes a file the writer does not write", "
   CHECK_NOTHROW(fsd::StagingFolder(out, kDump, true));
   // What is made, and what the message names (a folder it does not know, as a whole).
   const std::pair<std::string, std::string> extras[] = {
-      {"notes.txt", "notes.txt"},          {"frames/notes.txt", "frames/notes.txt"},
-      {"frames/.0001.png", "frames/.0001.png"}, {"frames/sub/0002.png", "frames/sub/"},
-      {"depth/0000.png", "depth/"},        {".hidden", ".hidden"},
+      {"notes.txt", "notes.txt"},
+      {"frames/notes.txt", "frames/notes.txt"},
+      {"frames/.0001.png", "frames/.0001.png"},
+      {"frames/sub/0002.png", "frames/sub/"},
+      {"depth/0000.png", "depth/"},
+      {".hidden", ".hidden"},
       {"trajectory.json.bak", "trajectory.json.bak"}};
   for (const auto& [extra, named] : extras) {
     INFO(extra);
@@ -154,8 +159,9 @@ TEST_CASE("replacing a folder never deletes a file the writer does not write", "
   // Several: the first by name, and how many more.
   put(out + "/b.txt", "mine");
   put(out + "/a.txt", "mine");
-  CHECK(errorOf([&] { fsd::StagingFolder s(out, kDump, true); }).find("got one with a.txt (and 1 more)") !=
-        std::string::npos);
+  CHECK(errorOf([&] {
+          fsd::StagingFolder s(out, kDump, true);
+        }).find("got one with a.txt (and 1 more)") != std::string::npos);
   fs::remove(out + "/a.txt");
   fs::remove(out + "/b.txt");
   // A link is not something the writer makes, even to a file it would.
@@ -188,8 +194,9 @@ TEST_CASE("a target another process wrote meanwhile is refused, not replaced", "
   REQUIRE(WIFEXITED(status));
   REQUIRE(WEXITSTATUS(status) == 0);
   CHECK(errorOf([&] { mine.commit(); }) ==
-        out + ": already exists: another run wrote it while this one ran (use --force to "
-              "replace it)");
+        out +
+            ": already exists: another run wrote it while this one ran (use --force to "
+            "replace it)");
   CHECK(fsd::readTextFile(out + "/trajectory.json") == "theirs");
   CHECK_FALSE(mine.committed());
 }

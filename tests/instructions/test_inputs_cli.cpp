@@ -132,12 +132,11 @@ TEST_CASE("dataset stats says when the vocabulary or a split is missing", "[cli]
   CHECK(r.out.find("vocabulary: none (no vocab.json)\n") != std::string::npos);
 }
 
-TEST_CASE("dataset build over the episode budget is one line naming the limit",
-          "[cli][dataset]") {
+TEST_CASE("dataset build over the episode budget is one line naming the limit", "[cli][dataset]") {
   const test::TempDir folder("cli-budget", false);
-  const auto r = runFsdvlnWithin(
-      60, "dataset build --worlds " + test::smallCityFile(worlds::Style::Park) +
-              " --episodes 1000000000 --quiet --out " + folder.str());
+  const auto r =
+      runFsdvlnWithin(60, "dataset build --worlds " + test::smallCityFile(worlds::Style::Park) +
+                              " --episodes 1000000000 --quiet --out " + folder.str());
   oneLineError(r, "--episodes: expected at most 200000 episodes");
   CHECK_FALSE(fs::exists(folder.path()));
 }
@@ -146,10 +145,9 @@ TEST_CASE("dataset build never writes an empty world copy for a world read from 
           "[cli][dataset]") {
   const test::TempDir folder("cli-pipe-world", false);
   const std::string park = test::smallCityFile(worlds::Style::Park);
-  const auto r = runFsdvlnWithin(120,
-                                 "dataset build --worlds /dev/stdin --episodes 3 --quiet --out " +
-                                     folder.str(),
-                                 "cat '" + park + "'");
+  const auto r = runFsdvlnWithin(
+      120, "dataset build --worlds /dev/stdin --episodes 3 --quiet --out " + folder.str(),
+      "cat '" + park + "'");
   INFO(r.err);
   if (r.exit_code == 0) {
     // Were pipes read, the copy would have to be what was read.

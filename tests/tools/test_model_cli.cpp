@@ -39,7 +39,6 @@ std::string path(const std::string& rel) {
   return (scratch() / rel).string();
 }
 
-
 }  // namespace
 
 TEST_CASE("model init writes a seeded model for the data set, model info summarises it",
@@ -80,8 +79,7 @@ TEST_CASE("model init writes a seeded model for the data set, model info summari
   CHECK(doc["normalization"]["source"] == "default");
 }
 
-TEST_CASE("model init and info: bad inputs are one line, exit 1, nothing written",
-          "[cli][model]") {
+TEST_CASE("model init and info: bad inputs are one line, exit 1, nothing written", "[cli][model]") {
   const std::string out = path("bad.safetensors");
   const auto noData = runFsdvln("model init --data " + path("nowhere") + " --out " + out);
   CHECK(noData.exit_code == 1);
@@ -109,8 +107,7 @@ TEST_CASE("model init and info: bad inputs are one line, exit 1, nothing written
   CHECK(fs::file_size(path("small.safetensors")) < fs::file_size(path("m.safetensors")));
 }
 
-TEST_CASE("model info: a truncated, corrupt or foreign file is one line, exit 1",
-          "[cli][model]") {
+TEST_CASE("model info: a truncated, corrupt or foreign file is one line, exit 1", "[cli][model]") {
   const std::string model = slurp(path("m.safetensors"));
   std::ofstream(path("truncated.safetensors"), std::ios::binary) << model.substr(0, 100);
   std::ofstream(path("corrupt.safetensors"), std::ios::binary)
@@ -178,8 +175,8 @@ TEST_CASE("play: --seed reseeds the policy, a model for another vocabulary write
       "model": "m.safetensors", "episode": {"file": "foreign/train.jsonl"}})";
   const auto refused = runFsdvln("play " + path("foreign.json") + " --out " + path("run-d"));
   CHECK(refused.exit_code == 1);
-  CHECK(refused.err == "fsdvln: error: " + path("m.safetensors") +
-                           ": vocabulary differs from " + path("foreign/vocab.json") +
+  CHECK(refused.err == "fsdvln: error: " + path("m.safetensors") + ": vocabulary differs from " +
+                           path("foreign/vocab.json") +
                            "'s: token 5 is \"the\" in the model, \"thee\" in " +
                            path("foreign/vocab.json") + "\n");
   CHECK_FALSE(fs::exists(path("run-d")));

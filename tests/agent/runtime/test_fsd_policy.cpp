@@ -33,10 +33,10 @@ using fsd::test::TempDir;
 namespace {
 // Detects a member by name, so that the test fails to hold the day someone adds a goal or a
 // reference to what the runner hands a policy.
-#define FSD_HAS_MEMBER(trait, member)                                                      \
-  template <class T, class = void>                                                         \
-  struct trait : std::false_type {};                                                       \
-  template <class T>                                                                       \
+#define FSD_HAS_MEMBER(trait, member) \
+  template <class T, class = void>    \
+  struct trait : std::false_type {};  \
+  template <class T>                  \
   struct trait<T, std::void_t<decltype(std::declval<T&>().member)>> : std::true_type {};
 FSD_HAS_MEMBER(HasGoal, goal)
 FSD_HAS_MEMBER(HasReferencePath, reference_path)
@@ -62,8 +62,8 @@ static_assert(knowsNoAnswer<sim::StepRecord>());
 static_assert(!std::is_convertible_v<const sim::Episode&, PolicyContext>);
 static_assert(!std::is_convertible_v<const sim::ResolvedEpisode&, PolicyContext>);
 // FsdPolicy is made from a model and a seed, nothing about the episode.
-static_assert(std::is_constructible_v<FsdPolicy, std::shared_ptr<const model::FsdModel>,
-                                      std::uint64_t>);
+static_assert(
+    std::is_constructible_v<FsdPolicy, std::shared_ptr<const model::FsdModel>, std::uint64_t>);
 static_assert(!std::is_constructible_v<FsdPolicy, std::shared_ptr<const model::FsdModel>,
                                        std::uint64_t, const sim::Episode&>);
 
@@ -88,7 +88,7 @@ const std::string& dataset() {
 // a zero output layer) it flies forward_3 whatever it sees, which would make the
 // privileged-information test hold for nothing.
 std::shared_ptr<const model::FsdModel> sensitiveModel(model::Config config = {},
-                                                     double shake = 0.1) {
+                                                      double shake = 0.1) {
   auto m = std::make_shared<model::FsdModel>(model::FsdModel::initialized(
       config, instructions::Tokenizer::load(dataset() + "/vocab.json"), 4));
   Rng rng(5);
@@ -122,7 +122,6 @@ Flight fly(std::shared_ptr<const model::FsdModel> m, const sim::Episode& ep, int
   o.max_steps = maxSteps;
   return {runEpisode(env, policy, sim::resolveEpisode(ep, o), needs, onStep).steps};
 }
-
 
 }  // namespace
 
