@@ -111,12 +111,20 @@ struct CollisionWorld::Impl {
   }
 };
 
+std::optional<RangeProblem> findProblem(const CollisionConfig& c) {
+  if (auto p = rangeProblem("uav_radius", c.uav_radius, 0.01, 10, "metres")) return p;
+  if (auto p = rangeProblem("contact_margin", c.contact_margin, 0, 1, "metres")) return p;
+  return rangeProblem("hull_margin", c.hull_margin, 0, 0.1, "metres");
+}
+
 CollisionWorld::CollisionWorld(const worlds::World& world, Config config)
     : CollisionWorld(world, worlds::decompose(world), config) {}
 
 CollisionWorld::CollisionWorld(const worlds::World& world, const std::vector<Primitive>& primitives,
                                Config config)
-    : config_(config), impl_(std::make_unique<Impl>(config.uav_radius)) {
+    : config_(config) {
+  if (const auto p = findProblem(config_)) throwRangeProblem("collision", *p);
+  impl_ = std::make_unique<Impl>(config_.uav_radius);
   for (const auto& b : world.buildings) impl_->building_ids.push_back(b.id);
   for (const Primitive& p : primitives) impl_->add(p, config_.hull_margin);
   impl_->world.updateAabbs();

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config_range.h"
 #include "sim/step_record.h"
 #include "worlds/geometry.h"
 
@@ -34,6 +35,12 @@ struct CollisionConfig {
   // exact. Hulls grow by it, so a sweep errs on the side of a contact.
   double hull_margin = 0.01;
 };
+
+// The first value outside its range, or nullopt; CollisionWorld refuses such a config. Ranges:
+// uav_radius 0.01-10 m (a UAV wider than the 12 m narrowest street cannot fly a city),
+// contact_margin 0-1 m and hull_margin 0-0.1 m (a negative margin would let a blocked move end
+// inside the building; a large one stops moves far from what they hit).
+std::optional<RangeProblem> findProblem(const CollisionConfig& config);
 
 class CollisionWorld {
  public:

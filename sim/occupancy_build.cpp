@@ -11,15 +11,15 @@
 
 namespace fsd::sim {
 
+using detail::kCoarse;
 using detail::kRefineWindowVoxels;
 using detail::pt;
 using worlds::Primitive;
 using worlds::Vec3;
 
 namespace {
-// Voxels per coarse cell edge (a power of two keeps the cells aligned with OctoMap's voxels);
-// each cell also keeps which of its 8 octants (kCoarse / 2 voxels a side) hold occupied voxels.
-constexpr int kCoarse = 4;
+// Each coarse cell also keeps which of its 8 octants (kCoarse / 2 voxels a side) hold occupied
+// voxels.
 constexpr int kHalf = kCoarse / 2;
 // OctoMap's key of the voxel [0, res) on each axis.
 constexpr int kKeyOffset = 32768;

@@ -25,19 +25,36 @@ void cosSinDeg(double deg, double& c, double& s) {
   else
     c = std::cos(worlds::degToRad(d)), s = std::sin(worlds::degToRad(d));
 }
+
+const SimulatorConfig& checked(const SimulatorConfig& c) {
+  if (const auto p = findProblem(c)) throwRangeProblem("simulator", *p);
+  worlds::Camera{c.camera};  // throws for a camera outside its rules
+  return c;
+}
+
+// The occupancy budget is checked before the clearance grid and the Bullet world are made:
+// nothing is allocated for a world the tree would refuse.
+std::vector<worlds::Primitive> budgeted(std::vector<worlds::Primitive> primitives,
+                                        const worlds::World& world, const OccupancyConfig& c) {
+  checkOccupancy(primitives, c, &world);
+  return primitives;
+}
 }  // namespace
 
-Simulator::Simulator(worlds::World world, Config config)
-    : config_(config),
-      world_(std::move(world)),
-      clearance_(worlds::decompose(world_)),
-      collision_(world_, clearance_.primitives(), config_.collision),
-      occupancy_(clearance_.primitives(), config_.occupancy) {
-  if (!(config_.collision.uav_radius > 0) || !(config_.horizontal_speed > 0) ||
-      !(config_.vertical_speed > 0) || !(config_.yaw_rate_deg > 0)) {
-    throw Error("simulator: expected a positive UAV radius, speeds and yaw rate");
-  }
+std::optional<RangeProblem> findProblem(const SimulatorConfig& c) {
+  if (auto p = findProblem(c.collision)) return p;
+  if (auto p = findProblem(c.occupancy)) return p;
+  if (auto p = rangeProblem("horizontal_speed", c.horizontal_speed, 0.1, 100, "m/s")) return p;
+  if (auto p = rangeProblem("vertical_speed", c.vertical_speed, 0.1, 100, "m/s")) return p;
+  return rangeProblem("yaw_rate_deg", c.yaw_rate_deg, 1, 3600, "deg/s");
 }
+
+Simulator::Simulator(worlds::World world, Config config)
+    : config_(checked(config)),
+      world_(std::move(world)),
+      clearance_(budgeted(worlds::decompose(world_), world_, config_.occupancy)),
+      collision_(world_, clearance_.primitives(), config_.collision),
+      occupancy_(clearance_.primitives(), config_.occupancy, &world_) {}
 
 Simulator::~Simulator() = default;
 

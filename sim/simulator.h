@@ -31,10 +31,18 @@ struct SimulatorConfig {
   worlds::CameraConfig camera{64, 64};
 };
 
+// The first value outside its range, or nullopt: the collision world's and the occupancy map's
+// own (findProblem of each), then horizontal_speed and vertical_speed 0.1-100 m/s and
+// yaw_rate_deg 1-3600 deg/s (slower, a move's time leaves any sensible episode length; faster,
+// no multirotor flies). The camera has the camera's rules (worlds::Camera).
+std::optional<RangeProblem> findProblem(const SimulatorConfig& config);
+
 class Simulator {
  public:
   using Config = SimulatorConfig;
 
+  // Refuses a config out of range and a world whose occupancy tree would be over budget or out
+  // of OctoMap's reach (sim::checkOccupancy) before building anything.
   explicit Simulator(worlds::World world, Config config = {});
   ~Simulator();
   Simulator(const Simulator&) = delete;

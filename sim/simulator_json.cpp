@@ -25,6 +25,11 @@ SimulatorConfig simulatorConfigFromJson(const std::string& source, const Json& v
       r.optionalNumber("contact_margin").value_or(c.collision.contact_margin);
   c.occupancy.resolution_m =
       r.optionalNumber("octree_resolution").value_or(c.occupancy.resolution_m);
+  // The ranges are the config types' own; only the names differ where the manifest's do.
+  if (const auto p = findProblem(c)) {
+    const std::string key = p->field == "resolution_m" ? "octree_resolution" : p->field;
+    r.failAt(key, p->expected);
+  }
   return c;
 }
 

@@ -14,6 +14,7 @@ FootprintPart localRect(const Building& b, double x0, double x1, double y0, doub
   const double c = std::cos(degToRad(b.yaw_deg)), s = std::sin(degToRad(b.yaw_deg));
   FootprintPart p;
   const Vec2 corners[4] = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  p.polygon.reserve(4);
   for (const Vec2& q : corners) {
     p.polygon.push_back({b.center.x + c * q.x - s * q.y, b.center.y + s * q.x + c * q.y});
   }

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "core/config_range.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "worlds/detail/generator_city.h"
 #include "worlds/detail/generator_styles.h"
 
@@ -11,16 +13,11 @@ namespace fsd::worlds {
 namespace {
 
 std::string number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+  return format("%g", v);
 }
 
 void checkRange(const char* field, double v, double lo, double hi, const char* unit) {
-  if (!(v >= lo && v <= hi)) {
-    throw Error(std::string("generator: ") + field + ": expected a number from " + number(lo) +
-                " to " + number(hi) + " " + unit + ", got " + number(v));
-  }
+  if (const auto p = rangeProblem(field, v, lo, hi, unit)) throwRangeProblem("generator", *p);
 }
 
 }  // namespace

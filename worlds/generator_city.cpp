@@ -85,48 +85,6 @@ Footprint circleFootprint(Vec2 c, double radius) {
   return f;
 }
 
-FootprintGrid::FootprintGrid(double lo, double hi, double cell)
-    : lo_(lo), cell_(cell), n_(std::max(1, static_cast<int>(std::ceil((hi - lo) / cell)))) {
-  cells_.resize(static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_));
-}
-
-void FootprintGrid::cellRange(const Extent2& e, int& i0, int& i1, int& j0, int& j1) const {
-  auto idx = [&](double v) {
-    return std::clamp(static_cast<int>(std::floor((v - lo_) / cell_)), 0, n_ - 1);
-  };
-  i0 = idx(e.min.x);
-  i1 = idx(e.max.x);
-  j0 = idx(e.min.y);
-  j1 = idx(e.max.y);
-}
-
-void FootprintGrid::add(const Footprint& f) {
-  const int id = static_cast<int>(prints_.size());
-  prints_.push_back(f);
-  stamp_.push_back(0);
-  int i0, i1, j0, j1;
-  cellRange(extentOf(f), i0, i1, j0, j1);
-  for (int j = j0; j <= j1; ++j) {
-    for (int i = i0; i <= i1; ++i) cells_[static_cast<std::size_t>(j * n_ + i)].push_back(id);
-  }
-}
-
-bool FootprintGrid::overlapsAny(const Footprint& f) const {
-  ++tick_;
-  int i0, i1, j0, j1;
-  cellRange(extentOf(f), i0, i1, j0, j1);
-  for (int j = j0; j <= j1; ++j) {
-    for (int i = i0; i <= i1; ++i) {
-      for (int id : cells_[static_cast<std::size_t>(j * n_ + i)]) {
-        if (stamp_[static_cast<std::size_t>(id)] == tick_) continue;
-        stamp_[static_cast<std::size_t>(id)] = tick_;
-        if (footprintsOverlap(f, prints_[static_cast<std::size_t>(id)])) return true;
-      }
-    }
-  }
-  return false;
-}
-
 City::City(const GeneratorConfig& config)
     : config_(config),
       half_(config.size_m / 2),

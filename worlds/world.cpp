@@ -31,7 +31,9 @@ Bounds defaultBounds(const std::vector<Building>& buildings) {
     hi.y = std::max(hi.y, e.max.y);
     tallest = std::max(tallest, b.height);
   }
-  return {{lo.x - 100, lo.y - 100, 0}, {hi.x + 100, hi.y + 100, std::max(150.0, tallest + 50)}};
+  const double m = kMaxWorldCoordinate;
+  return {{std::max(-m, lo.x - 100), std::max(-m, lo.y - 100), 0},
+          {std::min(m, hi.x + 100), std::min(m, hi.y + 100), std::max(150.0, tallest + 50)}};
 }
 
 double defaultRoofHeight(const Building& b) {

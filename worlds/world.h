@@ -3,6 +3,7 @@
 // `fsdvln.world/1` (worlds/world_json.h).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -18,6 +19,17 @@ inline constexpr const char* kWorldSchema = "fsdvln.world/1";
 // A contact with the ground names this instead of a building id, so no building may use it.
 inline constexpr const char* kGroundId = "ground";
 inline constexpr const char* kLandmarkTag = "landmark";
+
+// What a world may hold (docs/formats.md, "World limits", has the reasons). Far beyond every city
+// the generator makes (3 km, 8,300 buildings, the largest 67 m wide and 170 m tall), and small
+// enough that what is built from a world stays bounded: collision and occupancy keep coordinates
+// as floats (2 mm apart at 16 km, 0.25 m at 3,000 km), the default 1 m octree reaches 32.7 km
+// from the origin, and one building's surfaces at 1 m fit the octree's voxel budget.
+// Every footprint and street end, and the bounds on every axis, lie within this of the origin.
+inline constexpr double kMaxWorldCoordinate = 16000;
+// A building's width, depth and height, and a street's width, in metres.
+inline constexpr double kMaxBuildingLength = 2000;
+inline constexpr std::size_t kMaxBuildings = 100000;
 
 struct Building {
   std::string id;
@@ -68,8 +80,9 @@ struct World {
   const Building* find(const std::string& id) const;
 };
 
-// The default bounds of DESIGN.md: the buildings' xy extent plus 100 m, z from 0 to
-// max(150, tallest + 50). An empty world gets [-100, 100]^2 x [0, 150].
+// The default bounds of DESIGN.md: the buildings' xy extent plus 100 m (cut at
+// kMaxWorldCoordinate), z from 0 to max(150, tallest + 50). An empty world gets [-100, 100]^2 x
+// [0, 150].
 Bounds defaultBounds(const std::vector<Building>& buildings);
 
 // Shape parameters that a file may leave out, as the loader fills them in.

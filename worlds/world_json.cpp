@@ -2,11 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "core/text.h"
+#include "worlds/detail/footprint_grid.h"
 #include "worlds/footprint.h"
 
 namespace fsd::worlds {
@@ -14,9 +18,6 @@ namespace {
 
 using json::Json;
 using json::ObjectReader;
-
-// A sanity cap on lengths: a file asking for a 100 km building is a typo, not a city.
-constexpr double kMaxLength = 10000.0;
 
 Rgb readRgb(ObjectReader& r) {
   const Json& v = *r.get("rgb");
@@ -39,9 +40,36 @@ Rgb readRgb(ObjectReader& r) {
           static_cast<std::uint8_t>(c[2])};
 }
 
+std::string fmt(double v) {
+  return json::describe(Json(v));
+}
+
+// The limits are whole metres: "16000", not "16000.0".
+std::string limit(double v) {
+  return format("%g", v);
+}
+
+std::string lengthRange(const char* what) {
+  return std::string(what) + " from 0 to " + limit(kMaxBuildingLength) + " metres (exclusive of 0)";
+}
+
 void checkLength(ObjectReader& r, const std::string& key, double v, const char* what) {
-  if (!(v > 0) || v > kMaxLength) {
-    r.failAt(key, std::string(what) + " from 0 to 10000 metres (exclusive of 0)");
+  if (!(v > 0) || v > kMaxBuildingLength) r.failAt(key, lengthRange(what));
+}
+
+std::string coordinateRange() {
+  return "a coordinate from -" + limit(kMaxWorldCoordinate) + " to " + limit(kMaxWorldCoordinate) +
+         " metres (the world limit)";
+}
+
+// Every coordinate of `key` within the world limit, so that nothing built from the world is
+// sized by a typo.
+void checkCoordinates(ObjectReader& r, const std::string& key, const std::vector<double>& v) {
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (std::abs(v[i]) > kMaxWorldCoordinate) {
+      json::failValue(r.source(), json::childPointer(r.pointerOf(key), i), coordinateRange(),
+                      (*r.get(key))[i]);
+    }
   }
 }
 
@@ -64,9 +92,9 @@ Building readBuilding(const std::string& source, const Json& v, const std::strin
   const auto size = r.numbers("size", 2);
   const std::string sizePtr = r.pointerOf("size");
   for (int i = 0; i < 2; ++i) {
-    if (!(size[i] > 0) || size[i] > kMaxLength) {
-      json::failValue(source, json::childPointer(sizePtr, i),
-                      "a size from 0 to 10000 metres (exclusive of 0)", (*r.get("size"))[i]);
+    if (!(size[i] > 0) || size[i] > kMaxBuildingLength) {
+      json::failValue(source, json::childPointer(sizePtr, i), lengthRange("a size"),
+                      (*r.get("size"))[i]);
     }
   }
   b.size = {size[0], size[1]};
@@ -153,6 +181,8 @@ Street readStreet(const std::string& source, const Json& v, const std::string& p
   Street s;
   const auto from = r.numbers("from", 2);
   const auto to = r.numbers("to", 2);
+  checkCoordinates(r, "from", from);
+  checkCoordinates(r, "to", to);
   s.from = {from[0], from[1]};
   s.to = {to[0], to[1]};
   if (s.from.x == s.to.x && s.from.y == s.to.y) r.failAt("to", "a point other than `from`");
@@ -166,6 +196,8 @@ Bounds readBounds(const std::string& source, const Json& v, const std::string& p
   ObjectReader r(source, v, ptr);
   const auto lo = r.numbers("min", 3);
   const auto hi = r.numbers("max", 3);
+  checkCoordinates(r, "min", lo);
+  checkCoordinates(r, "max", hi);
   for (int i = 0; i < 3; ++i) {
     if (!(hi[i] > lo[i])) {
       json::failValue(
@@ -182,8 +214,9 @@ Bounds readBounds(const std::string& source, const Json& v, const std::string& p
   return {{lo[0], lo[1], lo[2]}, {hi[0], hi[1], hi[2]}};
 }
 
-std::string fmt(double v) {
-  return json::describe(Json(v));
+std::string countLimit(std::size_t n) {
+  return "at most " + std::to_string(kMaxBuildings) + " buildings (the world limit), got " +
+         std::to_string(n);
 }
 
 }  // namespace
@@ -210,6 +243,10 @@ World parseWorld(const std::string& text, const std::string& label) {
   const Json& buildings = r.require("buildings", "an array of buildings");
   if (!buildings.is_array())
     json::failValue(label, "/buildings", "an array of buildings", buildings);
+  if (buildings.size() > kMaxBuildings) {
+    throw Error(label + ": /buildings: expected " + countLimit(buildings.size()));
+  }
+  w.buildings.reserve(buildings.size());
   for (std::size_t i = 0; i < buildings.size(); ++i) {
     w.buildings.push_back(readBuilding(label, buildings[i], json::childPointer("/buildings", i)));
   }
@@ -235,6 +272,9 @@ World loadWorld(const std::string& path) {
 }
 
 void validateWorld(const World& w, const std::string& label) {
+  if (w.buildings.size() > kMaxBuildings) {
+    throw Error(label + ": /buildings: expected " + countLimit(w.buildings.size()));
+  }
   std::map<std::string, std::size_t> ids;
   for (std::size_t i = 0; i < w.buildings.size(); ++i) {
     const auto [it, fresh] = ids.emplace(w.buildings[i].id, i);
@@ -245,47 +285,67 @@ void validateWorld(const World& w, const std::string& label) {
     }
   }
 
+  const Bounds& bb = w.bounds;
+  const double lim = kMaxWorldCoordinate;
+  const double inf = std::numeric_limits<double>::infinity();
+  Extent2 all{{inf, inf}, {-inf, -inf}};
   std::vector<Footprint> prints;
   std::vector<Extent2> extents;
   prints.reserve(w.buildings.size());
+  extents.reserve(w.buildings.size());
   for (std::size_t i = 0; i < w.buildings.size(); ++i) {
     const Building& b = w.buildings[i];
     prints.push_back(footprintOf(b));
     extents.push_back(extentOf(prints.back()));
     const Extent2& e = extents.back();
-    const Bounds& bb = w.bounds;
-    const std::string ptr = label + ": /buildings/" + std::to_string(i);
+    auto ptr = [&] { return label + ": /buildings/" + std::to_string(i); };
+    if (!(e.min.x >= -lim && e.min.y >= -lim && e.max.x <= lim && e.max.y <= lim)) {
+      throw Error(ptr() + ": expected a footprint within " + limit(lim) +
+                  " metres of the origin on x and y (the world limit), got x [" + fmt(e.min.x) +
+                  ", " + fmt(e.max.x) + "], y [" + fmt(e.min.y) + ", " + fmt(e.max.y) + "]");
+    }
     if (e.min.x < bb.min.x || e.min.y < bb.min.y || e.max.x > bb.max.x || e.max.y > bb.max.y) {
-      throw Error(ptr + ": expected a footprint inside the bounds x [" + fmt(bb.min.x) + ", " +
+      throw Error(ptr() + ": expected a footprint inside the bounds x [" + fmt(bb.min.x) + ", " +
                   fmt(bb.max.x) + "], y [" + fmt(bb.min.y) + ", " + fmt(bb.max.y) + "], got x [" +
                   fmt(e.min.x) + ", " + fmt(e.max.x) + "], y [" + fmt(e.min.y) + ", " +
                   fmt(e.max.y) + "]");
     }
     if (b.height > bb.max.z) {
-      throw Error(ptr + "/height: expected at most the bounds' top (" + fmt(bb.max.z) + "), got " +
-                  fmt(b.height));
+      throw Error(ptr() + "/height: expected at most the bounds' top (" + fmt(bb.max.z) +
+                  "), got " + fmt(b.height));
+    }
+    all.min = {std::min(all.min.x, e.min.x), std::min(all.min.y, e.min.y)};
+    all.max = {std::max(all.max.x, e.max.x), std::max(all.max.y, e.max.y)};
+  }
+  const double bmin[3] = {bb.min.x, bb.min.y, bb.min.z}, bmax[3] = {bb.max.x, bb.max.y, bb.max.z};
+  for (int a = 0; a < 3; ++a) {
+    if (!(bmin[a] >= -lim && bmax[a] <= lim)) {
+      throw Error(label + ": /bounds: expected bounds within " + limit(lim) +
+                  " metres of the origin on every axis (the world limit), got [" + fmt(bmin[a]) +
+                  ", " + fmt(bmax[a]) + "] on axis " + std::to_string(a));
     }
   }
+  if (w.buildings.empty()) return;
 
-  // Sort-and-sweep on x keeps the pair test near-linear for a city of hundreds of buildings.
-  std::vector<std::size_t> order(w.buildings.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return extents[a].min.x < extents[b].min.x; });
-  for (std::size_t oi = 0; oi < order.size(); ++oi) {
-    const std::size_t i = order[oi];
-    for (std::size_t oj = oi + 1; oj < order.size(); ++oj) {
-      const std::size_t j = order[oj];
-      if (extents[j].min.x >= extents[i].max.x) break;
-      if (extents[j].min.y >= extents[i].max.y || extents[i].min.y >= extents[j].max.y) continue;
-      if (footprintsOverlap(prints[i], prints[j])) {
-        const std::size_t first = std::min(i, j), second = std::max(i, j);
-        throw Error(label + ": /buildings/" + std::to_string(second) +
-                    ": expected a footprint clear of every other building, got one overlapping "
-                    "/buildings/" +
-                    std::to_string(first) + " (\"" + w.buildings[first].id + "\")");
-      }
+  // About one cell per building over the buildings' extent, however they are spread (a column,
+  // a cluster, two far apart), and never cells so thin that a long extent needs more than two
+  // per building: the grid stays as small as the world, and each footprint is tested only
+  // against its neighbours.
+  const double n = static_cast<double>(w.buildings.size());
+  const double width = all.max.x - all.min.x, depth = all.max.y - all.min.y;
+  const double cell =
+      std::max({std::sqrt(width * depth / n), std::max(width, depth) / (2 * n), 1e-3});
+  detail::FootprintGrid grid(all, cell);
+  grid.reserve(prints.size());
+  for (std::size_t i = 0; i < prints.size(); ++i) {
+    const long first = grid.firstOverlap(prints[i]);
+    if (first >= 0) {
+      throw Error(label + ": /buildings/" + std::to_string(i) +
+                  ": expected a footprint clear of every other building, got one overlapping "
+                  "/buildings/" +
+                  std::to_string(first) + " (\"" + w.buildings[first].id + "\")");
     }
+    grid.add(std::move(prints[i]));
   }
 }
 

@@ -3,6 +3,11 @@
 // ray walk (sim/occupancy_rays.cpp). Not a public header: it pulls in OctoMap.
 #pragma once
 
+// OctoMap's template code, compiled in our files, prints progress on stderr unless this is set
+// (in builds without NDEBUG); a command's stderr is for its errors and warnings.
+#ifndef OCTOMAP_NODEBUGOUT
+#define OCTOMAP_NODEBUGOUT
+#endif
 #include <octomap/OcTree.h>
 
 #include <cstddef>
@@ -15,6 +20,9 @@
 namespace fsd::sim {
 
 namespace detail {
+// Voxels per coarse cell edge (a power of two keeps the cells aligned with OctoMap's voxels):
+// the build's grid and the budget's estimate of it.
+constexpr int kCoarse = 4;
 // Hits this close behind the voxel entry are taken as the voxel's own surface (in voxels): the
 // build's primitive lists reach that far, and the ray walk looks that far.
 constexpr double kRefineWindowVoxels = 2.5;

@@ -53,7 +53,7 @@ TEST_CASE("a bad world file: one line on stderr naming the field, non-zero exit"
   CHECK(r.out.empty());
   CHECK(countLines(r.err) == 1);
   CHECK(r.err == "fsdvln: error: " + path +
-                     ": /buildings/0/size/1: expected a size from 0 to 10000 metres (exclusive "
+                     ": /buildings/0/size/1: expected a size from 0 to 2000 metres (exclusive "
                      "of 0), got -1\n");
 }
 

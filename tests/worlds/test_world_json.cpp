@@ -4,30 +4,19 @@
 
 #include "core/error.h"
 #include "support/support.h"
+#include "world_text.h"
 #include "worlds/world_json.h"
 
 using namespace fsd::worlds;
 
 namespace {
 
-// A small valid world; tests splice bad pieces into it.
-std::string worldWith(const std::string& buildings, const std::string& extra = "") {
-  return R"({"schema": "fsdvln.world/1", )" + extra + R"("buildings": [)" + buildings + "]}";
-}
+// Tests splice bad pieces into a small valid world (worldWith).
+using fsd::test::errorOf;
+using fsd::test::worldWith;
 
 const std::string kBox =
     R"({"id": "a", "shape": "box", "center": [0, 0], "size": [10, 20], "height": 30})";
-
-// Runs the loader and returns its error message; fails the test when it accepts the text.
-std::string errorOf(const std::string& text) {
-  try {
-    parseWorld(text, "w.json");
-  } catch (const fsd::Error& e) {
-    return e.what();
-  }
-  FAIL("the loader accepted: " << text);
-  return "";
-}
 
 struct CapturedWarnings {
   std::vector<std::string> lines;
@@ -186,8 +175,8 @@ TEST_CASE("bad files: non-finite numbers are refused", "[world_json][errors]") {
 TEST_CASE("bad files: sizes and heights must be positive", "[world_json][errors]") {
   CHECK(errorOf(worldWith(
             R"({"id": "a", "shape": "box", "center": [0, 0], "size": [-10, 20], "height": 30})")) ==
-        "w.json: /buildings/0/size/0: expected a size from 0 to 10000 metres (exclusive of 0), "
-        "got -10");
+        "w.json: /buildings/0/size/0: expected a size from 0 to 2000 metres (exclusive of 0)"
+        ", got -10");
   CHECK(errorOf(worldWith(
             R"({"id": "a", "shape": "box", "center": [0, 0], "size": [10, 20], "height": 0})")) ==
         "w.json: /buildings/0/height: expected a positive number, got 0");

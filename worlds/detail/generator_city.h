@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/random.h"
+#include "worlds/detail/footprint_grid.h"
 #include "worlds/footprint.h"
 #include "worlds/generator.h"
 #include "worlds/world.h"
@@ -29,23 +30,6 @@ struct Rect {
 Footprint inflate(const Footprint& f, double m);
 Footprint rectFootprint(const Rect& r);
 Footprint circleFootprint(Vec2 c, double radius);
-
-// Footprints bucketed by a uniform grid of cells, for overlap queries that look only nearby.
-class FootprintGrid {
- public:
-  FootprintGrid(double lo, double hi, double cell);
-  void add(const Footprint& f);
-  bool overlapsAny(const Footprint& f) const;
-
- private:
-  void cellRange(const Extent2& e, int& i0, int& i1, int& j0, int& j1) const;
-  double lo_, cell_;
-  int n_;
-  std::vector<Footprint> prints_;
-  std::vector<std::vector<int>> cells_;
-  mutable std::vector<unsigned> stamp_;
-  mutable unsigned tick_ = 0;
-};
 
 // The city being built: streets, open ground kept free, and the buildings placed so far.
 class City {
@@ -83,8 +67,8 @@ class City {
   Rng rng_;
   std::vector<Street> streets_;
   std::vector<Building> buildings_;
-  FootprintGrid open_;
-  FootprintGrid taken_;
+  detail::FootprintGrid open_;
+  detail::FootprintGrid taken_;
   std::set<std::string> landmarkPhrases_;
 };
 
