@@ -26,34 +26,33 @@ std::string lineColumn(const std::string& text, std::size_t offset) {
 // deeply nested value recurse until the stack overflows.
 class ParseGuard {
  public:
-  ParseGuard(const std::string& label) : label_(label) {}
+  explicit ParseGuard(const std::string& label) : label_(label) {}
 
-  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, Json& parsed) {
-    using E = nlohmann::json::parse_event_t;
-    switch (event) {
-      case E::object_start:
-      case E::array_start:
-        enterChild();
-        if (stack_.size() >= kMaxJsonDepth) {
-          throw Error(label_ + ": " + shortPointer() + ": expected at most " +
-                      std::to_string(kMaxJsonDepth) + " levels of nesting, got more");
-        }
-        stack_.push_back({event == E::object_start, {}, {}, -1});
-        break;
-      case E::key: {
-        Level& top = stack_.back();
-        top.key = parsed.get<std::string>();
-        if (!top.keys.insert(top.key).second) {
-          throw Error(label_ + ": " + shortPointer() + ": expected each key once, got a second \"" +
-                      (top.key.size() > 60 ? top.key.substr(0, 57) + "..." : top.key) + "\"");
-        }
-        break;
-      }
-      case E::value: enterChild(); break;
-      case E::object_end:
-      case E::array_end: stack_.pop_back(); break;
+  // A SAX pass of its own, before the DOM parse: nlohmann's callback parser rescans the parent
+  // array each time an object closes, which made an array of 100,000 objects take seconds.
+  bool null() { return value(); }
+  bool boolean(bool) { return value(); }
+  bool number_integer(nlohmann::json::number_integer_t) { return value(); }
+  bool number_unsigned(nlohmann::json::number_unsigned_t) { return value(); }
+  bool number_float(nlohmann::json::number_float_t, const std::string&) { return value(); }
+  bool string(std::string&) { return value(); }
+  bool binary(nlohmann::json::binary_t&) { return value(); }
+  bool start_object(std::size_t) { return open(true); }
+  bool start_array(std::size_t) { return open(false); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+  bool key(std::string& k) {
+    Level& top = stack_.back();
+    top.key = k;
+    if (!top.keys.insert(top.key).second) {
+      throw Error(label_ + ": " + shortPointer() + ": expected each key once, got a second \"" +
+                  (top.key.size() > 60 ? top.key.substr(0, 57) + "..." : top.key) + "\"");
     }
     return true;
+  }
+  // Syntax errors are left to the DOM parse, whose messages carry the position.
+  bool parse_error(std::size_t, const std::string&, const nlohmann::json::exception&) {
+    return false;
   }
 
  private:
@@ -63,8 +62,22 @@ class ParseGuard {
     std::string key;
     long long index;
   };
-  void enterChild() {
+  bool value() {
     if (!stack_.empty() && !stack_.back().object) ++stack_.back().index;
+    return true;
+  }
+  bool open(bool object) {
+    value();
+    if (stack_.size() >= kMaxJsonDepth) {
+      throw Error(label_ + ": " + shortPointer() + ": expected at most " +
+                  std::to_string(kMaxJsonDepth) + " levels of nesting, got more");
+    }
+    stack_.push_back({object, {}, {}, -1});
+    return true;
+  }
+  bool close() {
+    stack_.pop_back();
+    return true;
   }
   // The pointer of the current position, its middle cut when it is long.
   std::string shortPointer() const {
@@ -89,7 +102,8 @@ class ParseGuard {
 Json parse(const std::string& text, const std::string& label) {
   try {
     ParseGuard guard(label);
-    return Json::parse(text, std::ref(guard));
+    Json::sax_parse(text, &guard);
+    return Json::parse(text);
   } catch (const nlohmann::json::out_of_range& e) {
     // 1e999 and the like: nlohmann refuses them without a position, so find the number.
     std::string what = e.what();

@@ -29,9 +29,10 @@ void setupWorldOctomap(CLI::App& parent) {
   cmd->callback([a] {
     fsd::tools::checkOutputFile(a->out);
     const auto world = fsd::worlds::loadWorld(a->world);
-    const fsd::sim::OccupancyMap map = fsd::tools::fieldsAsFlags(
-        {{"octree resolution", "--resolution"}},
-        [&] { return fsd::sim::OccupancyMap(fsd::worlds::decompose(world), a->occupancy); });
+    const fsd::sim::OccupancyMap map =
+        fsd::tools::fieldsAsFlags({{"octree resolution", "--resolution"}}, [&] {
+          return fsd::sim::OccupancyMap(fsd::worlds::decompose(world), a->occupancy, &world);
+        });
     map.writeBinary(a->out);
     char line[256];
     std::snprintf(line, sizeof line, "%s: %zu occupied voxels at %g m, %.1f MB in memory",
