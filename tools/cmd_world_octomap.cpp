@@ -29,8 +29,8 @@ void setupWorldOctomap(CLI::App& parent) {
   cmd->callback([a] {
     fsd::tools::checkOutputFile(a->out);
     const auto world = fsd::worlds::loadWorld(a->world);
-    const fsd::sim::OccupancyMap map =
-        fsd::tools::fieldsAsFlags({{"octree resolution", "--resolution"}}, [&] {
+    const fsd::sim::OccupancyMap map = fsd::tools::fieldsAsFlags(
+        {{"octree resolution", "--resolution"}, {"octree: resolution_m", "--resolution"}}, [&] {
           return fsd::sim::OccupancyMap(fsd::worlds::decompose(world), a->occupancy, &world);
         });
     map.writeBinary(a->out);

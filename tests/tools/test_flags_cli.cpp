@@ -61,6 +61,8 @@ TEST_CASE("a bad flag value exits 2 with one line naming the flag, and writes no
       {render + " --max-range -1", "--max-range"},
       {render + " --size 0x3", "--size"},
       {"world octomap" + demo + " --out OUT/d.bt --resolution nan", "--resolution"},
+      {"world octomap" + demo + " --out OUT/d.bt --resolution 1e-300", "--resolution"},
+      {"world octomap" + demo + " --out OUT/d.bt --resolution 0.001", "--resolution"},
       {"play " + sourcePath("scenarios/demo.json") + " --out OUT/run --metrics nasa", "--metrics"},
       {"dataset build" + park + " --out OUT/ds --threads 0", "--threads"},
       {"dataset build" + park + " --out OUT/ds --episodes 0", "--episodes"},
