@@ -21,6 +21,10 @@ fsd_add_module_tests(NAME model DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/model LIBS
 fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/runtime
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
 # agent too: an object library's objects reach only the targets that link it directly.
+fsd_add_module_tests(NAME train DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/train
+  LIBS train agent nlohmann_json::nlohmann_json opencv_imgcodecs)
+fsd_add_module_tests(NAME eval DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/eval
+  LIBS eval agent nlohmann_json::nlohmann_json opencv_imgcodecs)
 fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
   LIBS bench agent nlohmann_json::nlohmann_json)
 # End-to-end tests of the command: they run the built `fsdvln` on the shipped data (and read
