@@ -6,17 +6,32 @@
 
 namespace fsd::agent::model {
 
+namespace {
+Config readFields(json::ObjectReader& r, const std::string& label) {
+  const std::string p = r.pointer();
+  Config c;
+  if (const json::Json* v = r.get("slow")) c.slow = slow::readConfig(label, *v, p + "/slow");
+  if (const json::Json* v = r.get("fast")) c.fast = fast::readConfig(label, *v, p + "/fast");
+  c.extras = r.finish();
+  return c;
+}
+}  // namespace
+
 Config parseConfig(const std::string& text, const std::string& label) {
   const json::Json doc = json::parse(text, label);
   json::ObjectReader r(label, doc, "");
   const std::string schema = std::string("\"") + kConfigSchema + "\"";
   const json::Json& s = r.require("schema", schema);
   if (s != kConfigSchema) json::failValue(label, "/schema", schema, s);
-  Config c;
-  if (const json::Json* v = r.get("slow")) c.slow = slow::readConfig(label, *v, "/slow");
-  if (const json::Json* v = r.get("fast")) c.fast = fast::readConfig(label, *v, "/fast");
-  c.extras = r.finish();
-  return c;
+  return readFields(r, label);
+}
+
+Config readConfigObject(const std::string& label, const json::Json& value,
+                        const std::string& pointer) {
+  json::ObjectReader r(label, value, pointer);
+  if (const json::Json* s = r.get("schema"); s && *s != kConfigSchema)
+    json::failValue(label, r.pointerOf("schema"), std::string("\"") + kConfigSchema + "\"", *s);
+  return readFields(r, label);
 }
 
 Config loadConfig(const std::string& path) {

@@ -114,15 +114,20 @@ FsdModel FsdModel::load(const std::string& path) {
   return m;
 }
 
-std::vector<int> FsdModel::tokenize(const std::string& instruction) const {
+std::vector<int> tokenizeInstruction(const instructions::Tokenizer& vocab,
+                                     const std::string& instruction, int maxTokens) {
   std::vector<int> ids;
   for (std::int32_t id : vocab.encode(instruction, true)) ids.push_back(int(id));
-  const std::size_t max = std::size_t(config_.slow.max_text_tokens);
+  const std::size_t max = std::size_t(maxTokens);
   if (ids.size() > max) {
     ids.resize(max);
     ids.back() = instructions::Tokenizer::kEos;
   }
   return ids;
+}
+
+std::vector<int> FsdModel::tokenize(const std::string& instruction) const {
+  return tokenizeInstruction(vocab, instruction, config_.slow.max_text_tokens);
 }
 
 void FsdModel::checkVocabulary(const instructions::Tokenizer& other, const std::string& modelLabel,

@@ -24,6 +24,11 @@ namespace fsd::agent::model {
 
 inline constexpr const char* kModelSchema = "fsdvln.agent_model/1";
 
+// <bos> words <eos>, cut to maxTokens with the <eos> kept last (FsdModel::tokenize; the trainer
+// tokenizes with it before a model exists).
+std::vector<int> tokenizeInstruction(const instructions::Tokenizer& vocab,
+                                     const std::string& instruction, int maxTokens);
+
 class FsdModel {
  public:
   // An untrained model for `vocab`: weights from Rng(seed) (nn's initialisers, adaLN-Zero in

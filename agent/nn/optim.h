@@ -22,6 +22,14 @@ class AdamW {
   int steps() const { return t_; }
   const ParamList<T>& params() const { return params_; }
 
+  // The moment estimates, one per parameter in list order, and the step count: what a
+  // checkpoint saves so that a resumed run continues bit for bit.
+  std::vector<RMat<T>>& firstMoments() { return m_; }
+  std::vector<RMat<T>>& secondMoments() { return v_; }
+  const std::vector<RMat<T>>& firstMoments() const { return m_; }
+  const std::vector<RMat<T>>& secondMoments() const { return v_; }
+  void setSteps(int t) { t_ = t; }
+
  private:
   ParamList<T> params_;
   Config config_;

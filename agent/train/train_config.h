@@ -1,0 +1,75 @@
+// The training run's configuration, `fsdvln.train_config/1`: the model's sizes, the loss, the
+// sampling of waypoints, and the two stages' optimiser schedules. Every field is optional (the
+// defaults are the `default` preset); presets are named configs. docs/internals/train.md has the
+// reasons for each default.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "agent/model/config.h"
+#include "core/extras.h"
+
+namespace fsd::agent::train {
+
+inline constexpr const char* kTrainConfigSchema = "fsdvln.train_config/1";
+
+enum class Loss { TwMse, Mse };
+const char* toString(Loss l);  // "tw_mse", "mse"
+std::optional<Loss> parseLoss(const std::string& s);
+
+// One stage's optimiser: a batch is `episodes` episodes of the stage's set, `samples` waypoints
+// of each (so that the instruction's encoding is shared); AdamW with warm-up + cosine.
+struct StageConfig {
+  int steps = 0;  // 0: the stage is skipped
+  int episodes = 8;
+  int samples = 8;
+  double lr = 1e-3;
+  int warmup = 100;
+  double min_lr = 1e-5;
+  double clip = 1.0;  // global gradient-norm clip
+  int batchSamples() const { return episodes * samples; }
+};
+
+struct TrainConfig {
+  std::string preset = "default";  // what the config was made from; informational
+  std::uint64_t seed = 1;
+  model::Config model;
+  Loss loss = Loss::TwMse;
+  // TW-MSE weight of the sample at step t of an episode of L actions:
+  // w_t = 1 + (tw_max - 1) t / (L - 1): 1 at the first action, tw_max at the stop.
+  double tw_max = 2;
+  // Waypoints are drawn from an episode with these relative weights (without replacement):
+  // the stop ~1 in 23 actions and turns ~1 in 7 would otherwise be learned last.
+  double stop_weight = 4, turn_weight = 2;
+  // Each instruction word (not <bos>/<eos>) becomes <unk> with this probability, so that the
+  // unseen city's unknown words meet a trained <unk> embedding.
+  double unk_rate = 0.05;
+  // Train-split episodes used (the first N; 0 = all). Their frames are rendered once, held in
+  // memory for stage 1, and turned into the VL_sf cache of stage 2.
+  int episodes = 0;
+  int weight_decay_exp = 5;  // AdamW weight decay 10^-exp (DESIGN.md: 1e-5)
+  StageConfig stage1, stage2;
+  bool stage2_lora = false;  // stage 2 trains LoRA adapters (alpha 16) instead of every weight
+  int lora_rank = 8;
+  int log_every = 10;          // loss.csv row every N steps
+  int checkpoint_every = 200;  // steps between checkpoints (and at each stage's end)
+  Extras extras;
+
+  double weightDecay() const;
+};
+
+// The built-in presets: "tiny" (a CI-sized model and run, under a minute), "default" (the
+// shipped model, <= 60 minutes on 2 cores) and "long" (<= 150 minutes).
+const std::vector<std::string>& presetNames();
+std::optional<TrainConfig> preset(const std::string& name);
+
+// Reads a config file over the `base` preset named by its "preset" field (default "default"):
+// errors "LABEL: /stage1/steps: expected an integer from 0 to 10000000, got -1".
+TrainConfig parseTrainConfig(const std::string& text, const std::string& label);
+TrainConfig loadTrainConfig(const std::string& path);
+std::string trainConfigJson(const TrainConfig& config);
+
+}  // namespace fsd::agent::train

@@ -1,0 +1,603 @@
+#include "agent/train/trainer.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <atomic>
+#include <map>
+#include <thread>
+
+#include "agent/fast/diffusion.h"
+#include "agent/model/config_json.h"
+#include "agent/nn/lora.h"
+#include "agent/nn/optim.h"
+#include "agent/nn/safetensors.h"
+#include "agent/train/frames.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
+#include "core/text.h"
+
+namespace fsd::agent::train {
+
+namespace fs = std::filesystem;
+using nn::Mat;
+
+namespace {
+
+constexpr const char* kCheckpointSchema = "fsdvln.train_checkpoint/1";
+
+// ------------------------------------------------------------------------- batches
+
+// One episode group's inputs, targets and weights; the network-independent half of a batch.
+struct GroupBatch {
+  std::vector<int> tokens;
+  Mat<float> states, history, noisy, target, weight;  // weight [1 x H W]: w_t m_{t,h}
+  std::vector<float> steps;
+  std::vector<SampleRef> refs;
+};
+
+GroupBatch makeGroup(const TrainData& data, const std::vector<SampleRef>& refs,
+                     const TrainConfig& config, const fast::Normalization& norm,
+                     std::uint64_t seed, bool dropText) {
+  const fast::Config& fc = config.model.fast;
+  const int W = int(refs.size()), H = fc.horizon, N = fc.history;
+  GroupBatch g;
+  g.refs = refs;
+  Rng rng(seed);
+  const EpisodeSamples& e = data.episodes[std::size_t(refs[0].episode)];
+  g.tokens = dropText ? dropWords(e.tokens, config.unk_rate, rng) : e.tokens;
+  g.states.resize(fast::kStateDim, W);
+  g.history.resize(fast::ActionEncoder<float>::kHistoryInput, N * W);
+  g.target.resize(fast::kActionDim, H * W);
+  g.weight.resize(1, H * W);
+  g.noisy.resize(fast::kActionDim, H * W);
+  const fast::ActionVector stop = fast::encodeAction(sim::Action::Stop);
+  for (int s = 0; s < W; ++s) {
+    const int t = refs[std::size_t(s)].t, L = e.length();
+    norm.state.normalize(e.states[std::size_t(t)].data(), g.states.col(s).data());
+    const std::vector<sim::Action> previous(e.actions.begin(), e.actions.begin() + t);
+    fast::historyInputs<float>(previous, N, norm.action, g.history.middleCols(s * N, N));
+    const double w = timeWeight(config, t, L);
+    for (int h = 0; h < H; ++h) {
+      const bool valid = t + h < L;
+      const fast::ActionVector a = valid ? fast::encodeAction(e.actions[std::size_t(t + h)]) : stop;
+      norm.action.normalize(a.data(), g.target.col(s * H + h).data());
+      g.weight(0, s * H + h) = valid ? float(w) : 0.f;
+    }
+    const int k = rng.integer(0, fc.diffusion.train_steps - 1);
+    g.steps.push_back(float(k));
+    Mat<float> eps(fast::kActionDim, H);
+    fast::gaussianNoise(rng, eps.data(), int(eps.size()));
+    fast::addNoise(g.target.middleCols(s * H, H).data(), eps.data(),
+                   fast::alphaBar(k, fc.diffusion.train_steps), int(eps.size()),
+                   g.noisy.middleCols(s * H, H).data());
+  }
+  return g;
+}
+
+// sum w m ||pred - target||^2 over the group; dpred gets its gradient divided by `norm` (the
+// batch's mask count, DESIGN.md's TW-MSE denominator).
+double groupLoss(const Mat<float>& pred, const GroupBatch& g, double norm, Mat<float>& dpred) {
+  const Mat<float> diff = pred - g.target;
+  double loss = 0;
+  dpred.resize(diff.rows(), diff.cols());
+  for (Eigen::Index c = 0; c < diff.cols(); ++c) {
+    const double w = g.weight(0, c);
+    loss += w * double(diff.col(c).squaredNorm());
+    dpred.col(c) = diff.col(c) * float(2 * w / norm);
+  }
+  return loss;
+}
+
+double maskCount(const std::vector<GroupBatch>& groups) {
+  double n = 0;
+  for (const GroupBatch& g : groups)
+    for (Eigen::Index c = 0; c < g.weight.cols(); ++c) n += g.weight(0, c) > 0 ? 1 : 0;
+  return std::max(n, 1.0);
+}
+
+// ------------------------------------------------------------------------- parameters
+
+std::int64_t totalSize(const nn::ParamList<float>& list) {
+  std::int64_t n = 0;
+  for (const auto& p : list) n += p.param->size();
+  return n;
+}
+
+void copyValues(const nn::ParamList<float>& from, const nn::ParamList<float>& to) {
+  for (std::size_t i = 0; i < from.size(); ++i) to[i].param->value = from[i].param->value;
+}
+
+void gradsTo(const nn::ParamList<float>& list, std::vector<float>& out) {
+  out.resize(std::size_t(totalSize(list)));
+  float* p = out.data();
+  for (const auto& n : list) {
+    std::memcpy(p, n.param->grad.data(), sizeof(float) * std::size_t(n.param->size()));
+    p += n.param->size();
+  }
+}
+
+void addGrads(const std::vector<float>& g, const nn::ParamList<float>& list) {
+  const float* p = g.data();
+  for (const auto& n : list) {
+    if (!n.param->frozen)
+      n.param->grad += Eigen::Map<const nn::RMat<float>>(p, n.param->value.rows(),
+                                                          n.param->value.cols());
+    p += n.param->size();
+  }
+}
+
+nn::TensorRecord record(const std::string& name, const nn::RMat<float>& m,
+                        const std::vector<std::int64_t>& shape) {
+  nn::TensorRecord r;
+  r.name = name;
+  r.dtype = "F32";
+  r.shape = shape;
+  r.bytes.assign(reinterpret_cast<const char*>(m.data()), sizeof(float) * std::size_t(m.size()));
+  return r;
+}
+
+void fill(nn::RMat<float>& m, const nn::TensorRecord& r, const std::string& file) {
+  if (r.dtype != "F32" || r.bytes.size() != sizeof(float) * std::size_t(m.size()))
+    throw Error(file + ": tensor " + r.name + ": expected F32 of " + std::to_string(m.size()) +
+                " values");
+  std::memcpy(m.data(), r.bytes.data(), r.bytes.size());
+}
+
+// ------------------------------------------------------------------------- the run folder
+
+struct Checkpoint {
+  int stage = 1;  // the stage to run next
+  int step = 0;   // that stage's next step
+  int adamSteps = 0;
+  fast::Normalization normalization;
+};
+
+std::string join(const std::string& dir, const char* name) {
+  return (fs::path(dir) / name).string();
+}
+
+void saveCheckpoint(const std::string& path, const Checkpoint& c,
+                    const nn::ParamList<float>& params, const nn::AdamW<float>* adam,
+                    const std::string& configText) {
+  nn::SafetensorsData d;
+  d.metadata["fsdvln"] = kCheckpointSchema;
+  d.metadata["stage"] = std::to_string(c.stage);
+  d.metadata["step"] = std::to_string(c.step);
+  d.metadata["adam_steps"] = std::to_string(adam ? adam->steps() : 0);
+  d.metadata["normalization"] = fast::normalizationJson(c.normalization);
+  d.metadata["train_config"] = configText;
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const auto& p = params[i];
+    d.tensors.push_back(record("param." + p.name, p.param->value, p.param->shape));
+  }
+  if (adam) {
+    const auto& ap = adam->params();
+    for (std::size_t i = 0; i < ap.size(); ++i) {
+      d.tensors.push_back(record("adam_m." + ap[i].name, adam->firstMoments()[i], ap[i].param->shape));
+      d.tensors.push_back(record("adam_v." + ap[i].name, adam->secondMoments()[i], ap[i].param->shape));
+    }
+  }
+  nn::writeSafetensors(path, d);
+}
+
+int metaInt(const nn::SafetensorsData& d, const std::string& key, const std::string& file) {
+  const auto it = d.metadata.find(key);
+  if (it == d.metadata.end()) throw Error(file + ": __metadata__/" + key + ": missing");
+  try {
+    std::size_t used = 0;
+    const int v = std::stoi(it->second, &used);
+    if (used == it->second.size() && v >= 0) return v;
+  } catch (const std::exception&) {
+  }
+  throw Error(file + ": __metadata__/" + key + ": expected a non-negative integer, got \"" +
+              it->second + "\"");
+}
+
+// Loads values (and the moments, when `adam` is given) by name; every one must be there.
+void loadTensors(const nn::SafetensorsData& d, const std::string& file,
+                 const nn::ParamList<float>& params, nn::AdamW<float>* adam) {
+  std::map<std::string, const nn::TensorRecord*> byName;
+  for (const auto& t : d.tensors) byName[t.name] = &t;
+  auto get = [&](const std::string& name) -> const nn::TensorRecord& {
+    const auto it = byName.find(name);
+    if (it == byName.end()) throw Error(file + ": tensor " + name + ": missing");
+    return *it->second;
+  };
+  for (const auto& p : params) fill(p.param->value, get("param." + p.name), file);
+  if (adam) {
+    const auto& ap = adam->params();
+    for (std::size_t i = 0; i < ap.size(); ++i) {
+      fill(adam->firstMoments()[i], get("adam_m." + ap[i].name), file);
+      fill(adam->secondMoments()[i], get("adam_v." + ap[i].name), file);
+    }
+    adam->setSteps(metaInt(d, "adam_steps", file));
+  }
+}
+
+// loss.csv: one row per logged step; resuming keeps the rows up to the checkpoint.
+class LossLog {
+ public:
+  LossLog(const std::string& path, bool resume, int stage, int step) : path_(path) {
+    std::string kept = "stage,step,loss,lr,grad_norm,samples_per_s\n";
+    if (resume && fs::exists(path)) {
+      std::istringstream in(readTextFile(path));
+      std::string line;
+      std::getline(in, line);
+      while (std::getline(in, line)) {
+        int s = 0, k = 0;
+        if (std::sscanf(line.c_str(), "%d,%d", &s, &k) != 2) break;
+        if (s > stage || (s == stage && k > step)) break;
+        kept += line + "\n";
+      }
+    }
+    writeFileAtomic(path, kept);
+    out_.open(path, std::ios::app);
+    if (!out_) throw Error(path + ": cannot open for appending");
+  }
+  void row(int stage, int step, double loss, double lr, double gnorm, double rate) {
+    out_ << stage << ',' << step << ',' << fixed(loss, 6) << ',' << fixed(lr, 8) << ','
+         << fixed(gnorm, 6) << ',' << fixed(rate, 1) << '\n';
+    out_.flush();
+  }
+
+ private:
+  std::string path_;
+  std::ofstream out_;
+};
+
+// ------------------------------------------------------------------------- workers
+
+// Runs fn(group, worker) for every group, group g on worker g % threads, and waits.
+void forGroups(int groups, int threads, const std::function<void(int, int)>& fn) {
+  const int T = std::max(1, std::min(threads, groups));
+  std::vector<std::thread> pool;
+  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
+  for (int w = 0; w < T; ++w)
+    pool.emplace_back([&, w] {
+      try {
+        for (int g = w; g < groups; g += T) fn(g, w);
+      } catch (...) {
+        errors[std::size_t(w)] = std::current_exception();
+      }
+    });
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+using Clock = std::chrono::steady_clock;
+
+struct StageRun {
+  int stage;
+  const StageConfig& sc;
+  std::vector<int> episodeSet;
+};
+
+}  // namespace
+
+TrainResult trainModel(const TrainData& data, const TrainConfig& config,
+                       const TrainOptions& options) {
+  const std::string& run = options.run_dir;
+  const std::string configText = trainConfigJson(config);
+  const std::string configFile = join(run, "train_config.json");
+  const std::string ckptFile = join(run, "checkpoint.safetensors");
+  const std::string modelFile = join(run, "model.safetensors");
+  slow::checkConfig(config.model.slow, "train config: /model/slow");
+  fast::checkConfig(config.model.fast, "train config: /model/fast");
+
+  if (!options.resume) {
+    if (fs::exists(run))
+      throw Error(run + ": exists; train into a new folder, or pass --resume to continue it");
+  } else {
+    if (!fs::is_regular_file(configFile))
+      throw Error(run + ": nothing to resume (no train_config.json)");
+    if (readTextFile(configFile) != configText)
+      throw Error(configFile + ": differs from this run's config; resume with the same one");
+    if (fs::is_regular_file(modelFile))
+      throw Error(run + ": already finished (model.safetensors exists)");
+  }
+
+  const int E = config.episodes > 0 ? std::min<int>(config.episodes, int(data.episodes.size()))
+                                    : int(data.episodes.size());
+  std::vector<int> episodeSet(static_cast<std::size_t>(E));
+  std::iota(episodeSet.begin(), episodeSet.end(), 0);
+
+  model::FsdModel m = model::FsdModel::initialized(config.model, data.vocab, config.seed);
+  Checkpoint ck;
+  std::optional<nn::SafetensorsData> saved;
+  if (options.resume && fs::is_regular_file(ckptFile)) {
+    saved = nn::readSafetensors(ckptFile);
+    if (saved->metadata["fsdvln"] != kCheckpointSchema)
+      throw Error(ckptFile + ": not a training checkpoint (" + kCheckpointSchema + ")");
+    ck.stage = metaInt(*saved, "stage", ckptFile);
+    ck.step = metaInt(*saved, "step", ckptFile);
+    ck.normalization = fast::parseNormalization(saved->metadata["normalization"], ckptFile);
+  } else {
+    TrainData subset;
+    // Statistics of the episodes trained on only.
+    const TrainData* stats = &data;
+    if (E < int(data.episodes.size())) {
+      subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
+      stats = &subset;
+    }
+    const std::string source =
+        "train split" + (options.data_label.empty() ? "" : " of " + options.data_label) + ", " +
+        std::to_string(E) + " episodes";
+    ck.normalization = fitNormalization(*stats, source);
+  }
+  m.normalization = ck.normalization;
+  if (!options.resume) {
+    fs::create_directories(run);
+    writeFileAtomic(configFile, configText);
+  }
+
+  const model::Config& mc = config.model;
+  const int threads = std::max(1, options.threads);
+  auto report = [&](const TrainStatus& s) {
+    if (options.progress) options.progress(s);
+  };
+  int globalStep = 0;  // optimiser steps of the run so far, for stop_after and loss.csv
+  const int steps1 = config.stage1.steps, steps2 = config.stage2.steps;
+  if (ck.stage == 2) globalStep = steps1 + ck.step;
+  else globalStep = ck.step;
+  LossLog log(join(run, "loss.csv"), options.resume, ck.stage, globalStep);
+  double lastLoss = 0;
+
+  worlds::CameraConfig camera;
+  camera.width = camera.height = mc.slow.image_size;
+  const bool needFrames = (ck.stage == 1 && steps1 > 0) || steps2 > 0;
+  FrameStore frames;
+  if (needFrames) {
+    frames = FrameStore::render(data, episodeSet, camera, threads, [&](long long d, long long t) {
+      report({"frames", d, t, 0, 0});
+    });
+  }
+
+  auto runStage = [&](int stage, const StageConfig& sc, nn::ParamList<float> params,
+                      auto& replicas, auto replicaParams, auto forwardBackward) -> bool {
+    nn::AdamW<float>::Config ac;
+    ac.lr = sc.lr;
+    ac.weightDecay = config.weightDecay();
+    nn::AdamW<float> adam(params, ac);
+    int start = 0;
+    // The whole network was loaded before the stage (stage 2's VL_sf needs the weights
+    // first); here only the optimiser's state.
+    if (saved && ck.stage == stage && ck.step > 0) {
+      loadTensors(*saved, ckptFile, params, &adam);
+      start = ck.step;
+    }
+    std::vector<std::vector<float>> groupGrads(std::size_t(sc.episodes));
+    std::vector<double> groupLosses(std::size_t(sc.episodes));
+    const std::uint64_t stageSeed = mixSeed(config.seed, std::uint64_t(stage));
+    double windowLoss = 0;
+    int windowSteps = 0;
+    auto windowStart = Clock::now();
+    const auto stageStart = Clock::now();
+    for (int step = start; step < sc.steps; ++step) {
+      const double lr = nn::warmupCosineLr(step, sc.warmup, sc.steps, sc.lr, sc.min_lr);
+      const auto refs = drawBatch(data, episodeSet, config, sc.episodes, sc.samples, stageSeed, step);
+      std::vector<GroupBatch> groups;
+      for (int g = 0; g < sc.episodes; ++g)
+        groups.push_back(makeGroup(data, refs[std::size_t(g)], config, m.normalization,
+                                   mixSeed(mixSeed(stageSeed, std::uint64_t(step)), 1000 + g),
+                                   stage == 1));
+      const double norm = maskCount(groups);
+      std::vector<bool> synced(replicas.size(), false);
+      forGroups(sc.episodes, threads, [&](int g, int w) {
+        auto& rep = *replicas[std::size_t(w)];
+        const nn::ParamList<float> rp = replicaParams(rep);
+        if (!synced[std::size_t(w)]) {
+          copyValues(params, rp);
+          synced[std::size_t(w)] = true;
+        }
+        nn::zeroGrad(rp);
+        groupLosses[std::size_t(g)] = forwardBackward(rep, groups[std::size_t(g)], norm);
+        gradsTo(rp, groupGrads[std::size_t(g)]);
+      });
+      nn::zeroGrad(params);
+      double loss = 0;
+      for (int g = 0; g < sc.episodes; ++g) {
+        addGrads(groupGrads[std::size_t(g)], params);
+        loss += groupLosses[std::size_t(g)];
+      }
+      loss /= norm;
+      if (!std::isfinite(loss))
+        throw Error("stage " + std::to_string(stage) + " step " + std::to_string(step + 1) +
+                    ": the loss is not finite (" + fixed(loss, 6) + "); lower the learning rate");
+      const double gnorm = nn::clipGradNorm(params, sc.clip);
+      adam.step(lr);
+      ++globalStep;
+      windowLoss += loss;
+      ++windowSteps;
+      const int done = step + 1;
+      if (done % config.log_every == 0 || done == sc.steps) {
+        const double secs = std::chrono::duration<double>(Clock::now() - windowStart).count();
+        const double rate = secs > 0 ? windowSteps * sc.batchSamples() / secs : 0;
+        lastLoss = windowLoss / windowSteps;
+        log.row(stage, globalStep, lastLoss, lr, gnorm, rate);
+        const double total = std::chrono::duration<double>(Clock::now() - stageStart).count();
+        report({"stage " + std::to_string(stage), done, sc.steps, lastLoss,
+                total > 0 ? (done - start) * sc.batchSamples() / total : 0});
+        windowLoss = 0;
+        windowSteps = 0;
+        windowStart = Clock::now();
+      }
+      const bool stopNow = options.stop_after > 0 && globalStep >= options.stop_after;
+      if (done % config.checkpoint_every == 0 || done == sc.steps || stopNow) {
+        Checkpoint c = ck;
+        c.stage = stage;
+        c.step = done;
+        if (done == sc.steps) {
+          // The stage boundary: the next stage starts with a fresh optimiser.
+          c.stage = stage + 1;
+          c.step = 0;
+          saveCheckpoint(ckptFile, c, m.net.params(), nullptr, configText);
+        } else {
+          saveCheckpoint(ckptFile, c, m.net.params(), &adam, configText);
+        }
+      }
+      if (stopNow && done < sc.steps) return false;
+      if (stopNow) return false;
+    }
+    return true;
+  };
+
+  TrainResult result{m, 0, 0, false};
+
+  bool finished = true;
+  // ---- stage 1: end to end
+  if (ck.stage == 1 && steps1 > 0) {
+    if (saved) loadTensors(*saved, ckptFile, m.net.params(), nullptr);
+    std::vector<std::unique_ptr<model::FsdNet<float>>> replicas;
+    for (int i = 0; i < threads; ++i)
+      replicas.push_back(std::make_unique<model::FsdNet<float>>(mc, int(data.vocab.size())));
+    const int S = mc.slow.image_size;
+    finished = runStage(
+        1, config.stage1, m.net.params(), replicas,
+        [](model::FsdNet<float>& n) { return n.params(); },
+        [&](model::FsdNet<float>& net, const GroupBatch& g, double norm) {
+          model::FsdNet<float>::Batch b;
+          b.texts = {g.tokens};
+          const int W = int(g.refs.size());
+          b.images.resize(3 * S * S, W);
+          for (int s = 0; s < W; ++s)
+            b.images.col(s) =
+                slow::imageColumn<float>(frames.frame(g.refs[std::size_t(s)].episode,
+                                                      g.refs[std::size_t(s)].t),
+                                         S);
+          b.textOf.assign(std::size_t(W), 0);
+          b.states = g.states;
+          b.history = g.history;
+          b.noisy = g.noisy;
+          b.steps = g.steps;
+          const Mat<float> pred = net.forward(b);
+          Mat<float> dpred;
+          const double loss = groupLoss(pred, g, norm, dpred);
+          net.backward(dpred);
+          return loss;
+        });
+    if (finished) {
+      ck.stage = 2;
+      ck.step = 0;
+      saved.reset();
+    }
+  } else if (ck.stage == 1) {
+    ck.stage = 2;  // no stage 1
+  }
+  // ---- stage 2: the slow system frozen, VL_sf cached, the fast system fine-tuned
+  if (finished && ck.stage == 2 && steps2 > 0) {
+    if (saved && ck.step == 0) loadTensors(*saved, ckptFile, m.net.params(), nullptr);
+    nn::freezeByPrefix(m.net.params(), "slow");
+    nn::LoraConfig lc;
+    lc.rank = config.lora_rank;
+    lc.alpha = 16;
+    auto addAdapters = [&](fast::FastSystem<float>& f) {
+      Rng rng(mixSeed(config.seed, 0x10AA));
+      nn::addLora(f.dit.linears("fast.dit"), lc, rng);
+    };
+    if (config.stage2_lora) addAdapters(m.net.fast);
+    if (saved && ck.step > 0) loadTensors(*saved, ckptFile, m.net.params(), nullptr);
+    nn::ParamList<float> fastParams;
+    m.net.fast.addParams("fast", fastParams);
+    if (config.stage2_lora) nn::freezeAllButLora(fastParams);
+
+    // VL_sf of every waypoint, once: the slow system's inference path, which training's
+    // forward pass matches to float rounding.
+    const int D = mc.slow.dim, M = mc.slow.queries;
+    std::vector<Mat<float>> vlsf(data.episodes.size());
+    std::atomic<long long> encoded{0};
+    const long long totalFrames = frames.frames();
+    std::atomic<bool> stopReport{false};
+    std::thread reporter([&] {
+      while (!stopReport) {
+        report({"vlsf", encoded, totalFrames, 0, 0});
+        std::this_thread::sleep_for(std::chrono::milliseconds(250));
+      }
+    });
+    try {
+      forGroups(E, threads, [&](int i, int) {
+        const int e = episodeSet[std::size_t(i)];
+        const EpisodeSamples& ep = data.episodes[std::size_t(e)];
+        const slow::TextCache<float> text = m.net.slow.encodeText(ep.tokens);
+        Mat<float> out(D, M * ep.length());
+        for (int t = 0; t < ep.length(); ++t) {
+          out.middleCols(t * M, M) = m.net.slow.encodeFrame(text, frames.frame(e, t));
+          ++encoded;
+        }
+        vlsf[std::size_t(e)] = std::move(out);
+      });
+    } catch (...) {
+      stopReport = true;
+      reporter.join();
+      throw;
+    }
+    stopReport = true;
+    reporter.join();
+    report({"vlsf", totalFrames, totalFrames, 0, 0});
+    frames = FrameStore();  // the frames are no longer needed: free their memory
+
+    std::vector<std::unique_ptr<fast::FastSystem<float>>> replicas;
+    for (int i = 0; i < threads; ++i) {
+      replicas.push_back(std::make_unique<fast::FastSystem<float>>(mc.fast, D));
+      if (config.stage2_lora) addAdapters(*replicas.back());
+    }
+    finished = runStage(
+        2, config.stage2, fastParams, replicas,
+        [](fast::FastSystem<float>& f) {
+          nn::ParamList<float> l;
+          f.addParams("fast", l);
+          return l;
+        },
+        [&](fast::FastSystem<float>& net, const GroupBatch& g, double norm) {
+          const int W = int(g.refs.size());
+          Mat<float> context(D, M * W);
+          for (int s = 0; s < W; ++s)
+            context.middleCols(s * M, M) =
+                vlsf[std::size_t(g.refs[std::size_t(s)].episode)].middleCols(
+                    g.refs[std::size_t(s)].t * M, M);
+          const Mat<float> pred = net.forward(g.states, g.history, g.noisy, g.steps, context,
+                                              nn::Layout::uniform(W, M));
+          Mat<float> dpred;
+          const double loss = groupLoss(pred, g, norm, dpred);
+          net.backward(dpred);
+          return loss;
+        });
+    if (finished) ck.stage = 3;
+    if (config.stage2_lora) nn::mergeLora(m.net.fast.dit.linears("fast.dit"));
+  } else if (finished && ck.stage == 2) {
+    ck.stage = 3;
+  }
+  nn::freezeByPrefix(m.net.params(), "", false);
+
+  result.steps = globalStep;
+  result.final_loss = lastLoss;
+  result.finished = finished && ck.stage == 3;
+  if (result.finished) {
+    json::Json prov = json::Json::object();
+    prov["made_by"] = "fsdvln train";
+    prov["data"] = options.data_label;
+    prov["train_sha256"] = data.train_sha256;
+    prov["vocab_sha256"] = data.vocab_sha256;
+    prov["episodes"] = E;
+    prov["preset"] = config.preset;
+    prov["seed"] = config.seed;
+    prov["loss"] = toString(config.loss);
+    prov["stage1_steps"] = steps1;
+    prov["stage2_steps"] = steps2;
+    prov["stage2_lora"] = config.stage2_lora;
+    prov["train_config"] = json::parse(configText, configFile);
+    m.provenance = prov.dump();
+    m.save(modelFile);
+    fs::remove(ckptFile);
+  }
+  result.model = m;
+  return result;
+}
+
+}  // namespace fsd::agent::train

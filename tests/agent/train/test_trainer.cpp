@@ -1,0 +1,228 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "agent/train/accuracy.h"
+#include "agent/train/frames.h"
+#include "agent/train/trainer.h"
+#include "core/error.h"
+#include "support/support.h"
+#include "worlds/world_json.h"
+
+namespace train = fsd::agent::train;
+using fsd::sim::Action;
+
+namespace {
+
+// Nine episodes from one start: "X, then Y, then stop" for X, Y in {fly forward, turn left,
+// climb}. Without the instruction the first two actions can only be guessed (3 of the 9 first
+// actions and 3 of the 9 second ones at best), so a model that reads it scores >= 95 % and one
+// that does not at most 15 / 27 = 56 %.
+std::vector<fsd::sim::Episode> forkEpisodes() {
+  const std::vector<std::pair<const char*, Action>> moves = {
+      {"fly forward", Action::Forward9}, {"turn left", Action::TurnLeft}, {"climb", Action::Ascend}};
+  std::vector<fsd::sim::Episode> out;
+  for (const auto& [xt, xa] : moves)
+    for (const auto& [yt, ya] : moves) {
+      fsd::sim::Episode e;
+      e.episode_id = "fork_" + std::to_string(out.size());
+      e.world = "park";
+      e.instruction = std::string(xt) + ", then " + yt + ", then stop";
+      e.start = {{0, 0, 50}, 0};
+      e.reference_actions = {xa, ya, Action::Stop};
+      fsd::sim::FilePose p = e.start;
+      e.reference_path.push_back(p);
+      for (Action a : {xa, ya}) {
+        const auto fx = fsd::sim::actionEffect(a);
+        const double yaw = fsd::worlds::degToRad(p.yaw_deg);
+        p.position.x += fx.forward_m * std::cos(yaw);
+        p.position.y += fx.forward_m * std::sin(yaw);
+        p.position.z += fx.up_m;
+        p.yaw_deg += fx.yaw_deg;
+        e.reference_path.push_back(p);
+      }
+      e.goal = {p.position, 20};
+      out.push_back(e);
+    }
+  return out;
+}
+
+train::TrainData forkData(int maxTokens) {
+  const auto eps = forkEpisodes();
+  std::vector<std::string> texts;
+  for (const auto& e : eps) texts.push_back(e.instruction);
+  return train::makeTrainData(
+      eps, {{"park", fsd::worlds::loadWorld(fsd::test::exampleWorld("park"))}},
+      fsd::instructions::Tokenizer::build(texts), maxTokens);
+}
+
+train::TrainConfig learningConfig() {
+  train::TrainConfig c = *train::preset("tiny");
+  c.episodes = 0;
+  c.unk_rate = 0;
+  c.stage1 = {300, 9, 3, 3e-3, 20, 1e-5, 1.0};
+  c.stage2 = {100, 9, 3, 1e-3, 10, 1e-5, 1.0};
+  c.checkpoint_every = 1000;
+  return c;
+}
+
+std::vector<int> allEpisodes(const train::TrainData& d) {
+  std::vector<int> v;
+  for (int i = 0; i < int(d.episodes.size()); ++i) v.push_back(i);
+  return v;
+}
+
+}  // namespace
+
+TEST_CASE("a trained model follows the instruction that tells equal starts apart [gl]") {
+  const train::TrainConfig config = learningConfig();
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  fsd::test::TempDir dir("learn");
+  train::TrainOptions o;
+  o.run_dir = dir / "run";
+  const train::TrainResult r = train::trainModel(data, config, o);
+  REQUIRE(r.finished);
+  const std::vector<int> all = allEpisodes(data);
+  fsd::worlds::CameraConfig cam;
+  cam.width = cam.height = config.model.slow.image_size;
+  const auto frames = train::FrameStore::render(data, all, cam, 1);
+  const auto read = train::teacherForcedAccuracy(r.model, data, all, &frames, false, 3);
+  const auto blind = train::teacherForcedAccuracy(r.model, data, all, &frames, true, 3);
+  INFO("with the instruction " << read.correct << "/" << read.samples << ", blanked "
+                               << blind.correct << "/" << blind.samples);
+  CHECK(read.samples == 27);
+  CHECK(read.rate() >= 0.95);
+  CHECK(blind.rate() < 0.60);
+}
+
+TEST_CASE("training gives the same weights with 1 or 2 threads, and after a resume [gl]") {
+  train::TrainConfig config = *train::preset("tiny");
+  config.episodes = 0;
+  config.stage1.steps = 12;
+  config.stage2.steps = 8;
+  config.checkpoint_every = 5;
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  fsd::test::TempDir dir("resume");
+  auto run = [&](const std::string& name, int threads, int stopAfter, bool resume) {
+    train::TrainOptions o;
+    o.run_dir = dir / name;
+    o.threads = threads;
+    o.stop_after = stopAfter;
+    o.resume = resume;
+    return train::trainModel(data, config, o);
+  };
+  REQUIRE(run("one", 1, 0, false).finished);
+  REQUIRE(run("two", 2, 0, false).finished);
+  const std::string one = fsd::test::slurp(dir / "one/model.safetensors");
+  CHECK(one == fsd::test::slurp(dir / "two/model.safetensors"));
+  // Cut inside stage 1 (step 7, after the checkpoint of step 5 and one of its own), at the
+  // stage boundary (12) and inside stage 2 (15): each resumed run ends with the same bytes.
+  for (int cut : {7, 12, 15}) {
+    const std::string name = "cut" + std::to_string(cut);
+    const auto first = run(name, 2, cut, false);
+    CHECK_FALSE(first.finished);
+    CHECK(first.steps == cut);
+    CHECK_FALSE(std::filesystem::exists(dir / (name + "/model.safetensors")));
+    REQUIRE(run(name, 1, 0, true).finished);
+    INFO("cut at step " << cut);
+    CHECK((fsd::test::slurp(dir / (name + "/model.safetensors")) == one));
+    // loss.csv holds every logged step once, as the uninterrupted run's does.
+    const std::string a = fsd::test::slurp(dir / "one/loss.csv"),
+                      b = fsd::test::slurp(dir / (name + "/loss.csv"));
+    CHECK(std::count(a.begin(), a.end(), '\n') == std::count(b.begin(), b.end(), '\n'));
+  }
+}
+
+TEST_CASE("a run refuses an existing folder, a resume without a run, and a changed config [gl]") {
+  train::TrainConfig config = *train::preset("tiny");
+  config.episodes = 0;
+  config.stage1.steps = 3;
+  config.stage2.steps = 0;
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  fsd::test::TempDir dir("refuse");
+  train::TrainOptions o;
+  o.run_dir = dir.str();
+  CHECK_THROWS_WITH(train::trainModel(data, config, o), Catch::Contains("exists"));
+  o.run_dir = dir / "none";
+  o.resume = true;
+  CHECK_THROWS_WITH(train::trainModel(data, config, o), Catch::Contains("nothing to resume"));
+  o.resume = false;
+  o.run_dir = dir / "run";
+  o.stop_after = 2;
+  REQUIRE_FALSE(train::trainModel(data, config, o).finished);
+  config.seed = 99;
+  o.resume = true;
+  o.stop_after = 0;
+  CHECK_THROWS_WITH(train::trainModel(data, config, o), Catch::Contains("differs"));
+}
+
+TEST_CASE("waypoints are drawn by weight, the same for a step whatever came before") {
+  const train::TrainConfig config = learningConfig();
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  const std::vector<int> all = allEpisodes(data);
+  const auto a = train::drawBatch(data, all, config, 4, 2, 7, 5);
+  const auto b = train::drawBatch(data, all, config, 4, 2, 7, 5);
+  REQUIRE(a.size() == 4);
+  for (std::size_t g = 0; g < a.size(); ++g) {
+    REQUIRE(a[g].size() == 2);
+    CHECK(a[g][0].episode == b[g][0].episode);
+    CHECK(a[g][0].t == b[g][0].t);
+    CHECK(a[g][0].t != a[g][1].t);  // without replacement in an episode of 3
+  }
+  // Every episode once per epoch of 9 groups.
+  std::set<int> seen;
+  for (int step = 0; step < 3; ++step)
+    for (const auto& g : train::drawBatch(data, all, config, 3, 1, 7, step))
+      seen.insert(g[0].episode);
+  CHECK(seen.size() == 9);
+  // The stop (weight 4 of 4 + 1 + 1) is drawn about 2/3 of the time for one waypoint.
+  int stops = 0;
+  for (int step = 0; step < 300; ++step)
+    for (const auto& g : train::drawBatch(data, all, config, 1, 1, 11, step))
+      if (g[0].t == 2) ++stops;
+  CHECK(stops > 170);
+  CHECK(stops < 230);
+}
+
+TEST_CASE("TW-MSE weights grow with the step, MSE's do not") {
+  train::TrainConfig c;
+  CHECK(train::timeWeight(c, 0, 11) == 1);
+  CHECK(train::timeWeight(c, 5, 11) == Approx(1.5));
+  CHECK(train::timeWeight(c, 10, 11) == Approx(2));
+  c.loss = train::Loss::Mse;
+  CHECK(train::timeWeight(c, 10, 11) == 1);
+}
+
+TEST_CASE("the normalisation is fitted to the training waypoints") {
+  const train::TrainData data = forkData(256);
+  const auto n = train::fitNormalization(data, "fork");
+  // forward_m over 27 actions: 3 forward_9 first actions + 3 second ones = 6 x 9 m.
+  CHECK(n.action.mean[0] == Approx(6 * 9.0 / 27));
+  CHECK(n.source == "fork");
+  // Every primitive survives the clip range.
+  CHECK(n.action.high[0] >= 9);
+  CHECK(n.action.low[1] <= -30);
+}
+
+TEST_CASE("training configs: presets, round trip and one-line errors") {
+  for (const std::string& p : train::presetNames()) {
+    const auto c = train::preset(p);
+    REQUIRE(c);
+    const train::TrainConfig back = train::parseTrainConfig(train::trainConfigJson(*c), "c.json");
+    CHECK(train::trainConfigJson(back) == train::trainConfigJson(*c));
+  }
+  const std::string head = R"({"schema": "fsdvln.train_config/1", )";
+  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("stage1": {"steps": -1}})", "c.json"),
+                    "c.json: /stage1/steps: expected an integer from 0 to 10000000, got -1");
+  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("loss": "l1"})", "c.json"),
+                    Catch::Contains("/loss: expected one of tw_mse, mse"));
+  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("preset": "huge"})", "c.json"),
+                    Catch::Contains("/preset: expected one of tiny, default, long"));
+  CHECK_THROWS_WITH(
+      train::parseTrainConfig(head + R"("model": {"fast": {"horizon": 3}}})", "c.json"),
+      Catch::Contains("c.json: /model/fast/horizon: expected 1, 2 or 4"));
+  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("stage1": {"lr": 0.1, "min_lr": 0.5}})",
+                                            "c.json"),
+                    Catch::Contains("/stage1/min_lr: expected at most lr"));
+}

@@ -1,0 +1,114 @@
+// `fsdvln train`: train a policy on a data set's train split (agent/train).
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "agent/train/trainer.h"
+#include "core/text.h"
+#include "tools/command.h"
+#include "tools/parse_args.h"
+
+namespace {
+
+// "\rstage 1 [######......] 1200/3000  loss 0.4123  310 samples/s  ETA 12m33s" on stderr.
+class TrainProgress {
+ public:
+  void operator()(const fsd::agent::train::TrainStatus& s) {
+    const auto now = std::chrono::steady_clock::now();
+    if (s.phase != phase_) {
+      if (!phase_.empty()) std::fprintf(stderr, "\n");
+      phase_ = s.phase;
+      start_ = now;
+      startDone_ = s.done;
+    }
+    const double secs = std::chrono::duration<double>(now - start_).count();
+    const double rate = secs > 0 ? double(s.done - startDone_) / secs : 0;
+    const long long eta = rate > 0 ? (long long)(double(s.total - s.done) / rate) : 0;
+    const double frac = s.total > 0 ? double(s.done) / double(s.total) : 1;
+    const int filled = int(frac * 20);
+    std::string extra;
+    if (s.phase.rfind("stage", 0) == 0)
+      extra = "  loss " + fsd::fixed(s.loss, 4) + "  " + fsd::fixed(s.samples_per_s, 0) +
+              " samples/s";
+    else
+      extra = "  " + fsd::fixed(rate, 0) + " frames/s";
+    std::fprintf(stderr, "\r%-8s [%s%s] %lld/%lld%s  ETA %lldm%02llds ", s.phase.c_str(),
+                 std::string(std::size_t(filled), '#').c_str(),
+                 std::string(std::size_t(20 - filled), '.').c_str(), s.done, s.total,
+                 extra.c_str(), eta / 60, eta % 60);
+    std::fflush(stderr);
+  }
+  ~TrainProgress() {
+    if (!phase_.empty()) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string phase_;
+  std::chrono::steady_clock::time_point start_;
+  long long startDone_ = 0;
+};
+
+void setupTrain(CLI::App& app) {
+  struct Args {
+    std::string data, out, preset = "default", config, model = "fsd";
+    bool resume = false, quiet = false;
+    int threads = 2, stop_after = 0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "train",
+      "Train a policy on a data set's train split: stage 1 end to end, stage 2 the fast system "
+      "on cached VL_sf (resumable)");
+  cmd->add_option("--data", args->data, "data set folder (train.jsonl, vocab.json, worlds/)")
+      ->required();
+  cmd->add_option("--out", args->out, "run folder to create (loss.csv, checkpoint, model)")
+      ->required();
+  cmd->add_option("--model", args->model, "the trainable policy")
+      ->check(fsd::tools::oneOf({"fsd"}))
+      ->capture_default_str();
+  auto* p = cmd->add_option("--preset", args->preset, "tiny, default or long")
+                ->check(fsd::tools::oneOf(fsd::agent::train::presetNames()))
+                ->capture_default_str();
+  cmd->add_option("--config", args->config, "training config file (fsdvln.train_config/1)")
+      ->excludes(p);
+  cmd->add_flag("--resume", args->resume, "continue the run in --out from its checkpoint");
+  cmd->add_option("--threads", args->threads, "worker threads (frames and gradients)")
+      ->check(fsd::tools::integerFrom(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--stop-after", args->stop_after,
+                  "stop after this many optimiser steps, checkpoint written (0 = never)")
+      ->check(fsd::tools::integerFrom(0, 100000000));
+  cmd->add_flag("--quiet", args->quiet, "no progress line");
+  cmd->callback([args] {
+    namespace train = fsd::agent::train;
+    const train::TrainConfig config =
+        args->config.empty() ? *train::preset(args->preset) : train::loadTrainConfig(args->config);
+    const train::TrainData data =
+        train::loadTrainData(args->data, config.episodes, config.model.slow.max_text_tokens);
+    TrainProgress bar;
+    train::TrainOptions o;
+    o.run_dir = args->out;
+    o.threads = args->threads;
+    o.resume = args->resume;
+    o.data_label = args->data;
+    o.stop_after = args->stop_after;
+    if (!args->quiet) o.progress = [&bar](const train::TrainStatus& s) { bar(s); };
+    const auto start = std::chrono::steady_clock::now();
+    const train::TrainResult r = train::trainModel(data, config, o);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!args->quiet) bar = TrainProgress();
+    const std::string where = std::filesystem::path(args->out) / "model.safetensors";
+    fsd::tools::printLine(r.finished ? where + ": " + std::to_string(r.steps) +
+                                           " steps, final loss " + fsd::fixed(r.final_loss, 4) +
+                                           ", " + fsd::fixed(secs / 60, 1) + " min"
+                                     : args->out + ": stopped after step " +
+                                           std::to_string(r.steps) +
+                                           " (checkpoint written; --resume continues)");
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("", 50, setupTrain);
