@@ -1,5 +1,4 @@
-# OpenCV's imgproc and imgcodecs draw and write the `dataset stats` figure; they stay private
-# (no OpenCV type in this module's headers).
+# The `dataset stats` figure is drawn by core/chart.h, which keeps OpenCV to itself.
 fsd_add_module(NAME instructions DIR ${CMAKE_CURRENT_SOURCE_DIR}
   PUBLIC_DEPS sim
-  PRIVATE_DEPS nlohmann_json::nlohmann_json opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)

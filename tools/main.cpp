@@ -34,6 +34,7 @@ const std::map<std::string, std::string>& groupHelp() {
       {"dataset", "build, summarise and verify navigation data sets"},
       {"model", "make and inspect agent models (both systems in one file)"},
       {"bench", "speed figures, medians over repeats (--json for fsdvln.bench/1)"},
+      {"figure", "the paper's figures from runs (training loss curves)"},
   };
   return help;
 }
