@@ -28,7 +28,7 @@ std::vector<LossRow> parseLossCsv(const std::string& text, const std::string& la
 std::vector<LossRow> readLossCsv(const std::string& path);
 
 // How a curve is summarised (docs/internals/figures.md). With n rows:
-//  - window: the odd number nearest above 5 % of n, at least 5 (n = 1000: 51);
+//  - window: round(n / 20), plus one when even, at least 5 (n = 1000: 51; n = 100: 5);
 //  - trend[i]: the mean of the losses within window / 2 rows of row i on both sides, among the
 //    rows of row i's stage (a stage boundary is a jump the trend must not smooth over); near
 //    either end of a stage the window is cut short there;
