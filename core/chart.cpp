@@ -17,7 +17,9 @@ namespace {
 constexpr int kLeft = 70, kRight = 20, kTop = 50, kBottom = 60;
 const cv::Scalar kInk(30, 30, 30), kAxis(0, 0, 0), kMarkInk(110, 110, 110);
 
-cv::Scalar bgr(Rgb c) { return cv::Scalar(c.b, c.g, c.r); }
+cv::Scalar bgr(Rgb c) {
+  return cv::Scalar(c.b, c.g, c.r);
+}
 
 void text(cv::Mat& img, const std::string& s, cv::Point at, double scale, bool centre = false) {
   int base = 0;
@@ -97,8 +99,7 @@ void panel(cv::Mat& img, int x0, const Panel& p, const Layout& layout) {
       pts.emplace_back(static_cast<int>(std::lround((sx.of(l.x[i]) + shift.x) * 16)),
                        static_cast<int>(std::lround((sy.of(l.y[i]) + shift.y) * 16)));
     }
-    if (!pts.empty())
-      cv::polylines(plot, pts, false, bgr(l.colour), l.thickness, cv::LINE_AA, 4);
+    if (!pts.empty()) cv::polylines(plot, pts, false, bgr(l.colour), l.thickness, cv::LINE_AA, 4);
   }
   for (const Mark& m : p.marks) {
     const int x = sx.px(m.x);

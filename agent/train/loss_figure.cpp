@@ -55,8 +55,8 @@ std::size_t windowFor(std::size_t n) {
 }  // namespace
 
 std::vector<LossRow> parseLossCsv(const std::string& text, const std::string& label) {
-  if (text.empty()) fail(label, 1, std::string("expected the header ") + kLossCsvHeader +
-                                       ", got an empty file");
+  if (text.empty())
+    fail(label, 1, std::string("expected the header ") + kLossCsvHeader + ", got an empty file");
   std::vector<LossRow> rows;
   std::size_t pos = 0;
   int line = 0, stage2_line = 0;
@@ -80,7 +80,8 @@ std::vector<LossRow> parseLossCsv(const std::string& text, const std::string& la
     if (f.size() != kFields)
       fail(label, line,
            "expected 6 fields (" + std::string(kLossCsvHeader) + "), got " +
-               std::to_string(row.empty() ? 0 : f.size()) + (row.empty() ? " (an empty line)" : ""));
+               std::to_string(row.empty() ? 0 : f.size()) +
+               (row.empty() ? " (an empty line)" : ""));
     LossRow r;
     r.line = line;
     if (f[0] != "1" && f[0] != "2") fail(label, line, "stage: expected 1 or 2, got " + got(f[0]));
@@ -92,18 +93,18 @@ std::vector<LossRow> parseLossCsv(const std::string& text, const std::string& la
     r.step = integer(f[1]);
     const long long after = rows.empty() ? 0 : rows.back().step;
     if (r.step <= after)
-      fail(label, line,
-           "step: expected an integer > " + std::to_string(after) +
-               (rows.empty() ? "" : " (the step of line " + std::to_string(rows.back().line) + ")") +
-               ", got " + got(f[1]));
+      fail(
+          label, line,
+          "step: expected an integer > " + std::to_string(after) +
+              (rows.empty() ? "" : " (the step of line " + std::to_string(rows.back().line) + ")") +
+              ", got " + got(f[1]));
     r.loss = number(label, line, 2, f[2]);
     r.lr = number(label, line, 3, f[3]);
     r.grad_norm = number(label, line, 4, f[4]);
     r.samples_per_s = number(label, line, 5, f[5]);
     rows.push_back(r);
   }
-  if (rows.empty())
-    throw Error(label + ": expected at least one row after the header, got none");
+  if (rows.empty()) throw Error(label + ": expected at least one row after the header, got none");
   return rows;
 }
 
@@ -147,12 +148,9 @@ LossSummary summarizeLoss(const std::vector<LossRow>& rows) {
 
 const char* toString(StageFilter s) {
   switch (s) {
-    case StageFilter::Stage1:
-      return "1";
-    case StageFilter::Stage2:
-      return "2";
-    case StageFilter::All:
-      break;
+    case StageFilter::Stage1: return "1";
+    case StageFilter::Stage2: return "2";
+    case StageFilter::All: break;
   }
   return "all";
 }
