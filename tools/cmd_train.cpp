@@ -29,14 +29,14 @@ class TrainProgress {
     const int filled = int(frac * 20);
     std::string extra;
     if (s.phase.rfind("stage", 0) == 0)
-      extra = "  loss " + fsd::fixed(s.loss, 4) + "  " + fsd::fixed(s.samples_per_s, 0) +
-              " samples/s";
+      extra =
+          "  loss " + fsd::fixed(s.loss, 4) + "  " + fsd::fixed(s.samples_per_s, 0) + " samples/s";
     else
       extra = "  " + fsd::fixed(rate, 0) + " frames/s";
     std::fprintf(stderr, "\r%-8s [%s%s] %lld/%lld%s  ETA %lldm%02llds ", s.phase.c_str(),
                  std::string(std::size_t(filled), '#').c_str(),
-                 std::string(std::size_t(20 - filled), '.').c_str(), s.done, s.total,
-                 extra.c_str(), eta / 60, eta % 60);
+                 std::string(std::size_t(20 - filled), '.').c_str(), s.done, s.total, extra.c_str(),
+                 eta / 60, eta % 60);
     std::fflush(stderr);
   }
   ~TrainProgress() {
@@ -100,12 +100,11 @@ void setupTrain(CLI::App& app) {
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!args->quiet) bar = TrainProgress();
     const std::string where = std::filesystem::path(args->out) / "model.safetensors";
-    fsd::tools::printLine(r.finished ? where + ": " + std::to_string(r.steps) +
-                                           " steps, final loss " + fsd::fixed(r.final_loss, 4) +
-                                           ", " + fsd::fixed(secs / 60, 1) + " min"
-                                     : args->out + ": stopped after step " +
-                                           std::to_string(r.steps) +
-                                           " (checkpoint written; --resume continues)");
+    fsd::tools::printLine(
+        r.finished ? where + ": " + std::to_string(r.steps) + " steps, final loss " +
+                         fsd::fixed(r.final_loss, 4) + ", " + fsd::fixed(secs / 60, 1) + " min"
+                   : args->out + ": stopped after step " + std::to_string(r.steps) +
+                         " (checkpoint written; --resume continues)");
   });
 }
 

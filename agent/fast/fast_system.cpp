@@ -131,13 +131,22 @@ nn::DiTInference::Config inferConfig(const Config& c) {
 }
 }  // namespace
 
-FastInference::FastInference(const FastSystem<float>& net, const Normalization& normalization)
-    : config_(net.config()),
+namespace {
+Config withSampleSteps(Config c, int sampleSteps) {
+  if (sampleSteps > 0) c.diffusion.sample_steps = sampleSteps;
+  checkConfig(c, "fast system");
+  return c;
+}
+}  // namespace
+
+FastInference::FastInference(const FastSystem<float>& net, const Normalization& normalization,
+                             int sampleSteps)
+    : config_(withSampleSteps(net.config(), sampleSteps)),
       norm_(normalization),
       sed_(net.sed),
       aed_(net.aed),
       add_(net.add),
-      dit_(net.dit, stepValues(net.config()), inferConfig(net.config())),
+      dit_(net.dit, stepValues(config_), inferConfig(config_)),
       steps_(samplingSteps(config_.diffusion.train_steps, config_.diffusion.sample_steps)) {
   if (norm_.action.dims() != kActionDim || norm_.state.dims() != kStateDim)
     throw Error("fast system: normalisation statistics of the wrong sizes");

@@ -70,8 +70,10 @@ void historyInputs(const std::vector<sim::Action>& previous, int history,
 class FastInference {
  public:
   // Copies what it needs of the network (the DiT repacked for the inference path), so the
-  // network may change or go afterwards. One FastInference per thread.
-  FastInference(const FastSystem<float>& net, const Normalization& normalization);
+  // network may change or go afterwards. One FastInference per thread. sampleSteps > 0 takes
+  // that many DDIM passes instead of the config's K (the K = 1 vs 4 comparison).
+  FastInference(const FastSystem<float>& net, const Normalization& normalization,
+                int sampleSteps = 0);
 
   // VL_sf [contextDim x M]: every cross-attention block's keys and values, once per version.
   void setContext(const nn::ConstRef<float>& vlsf, std::uint64_t version = 0);

@@ -60,8 +60,11 @@ class FsdModel {
   std::vector<PartCount> parameterCounts() const;
   std::int64_t parameterCount() const;
 
-  // The fast system's inference path with this model's statistics.
-  fast::FastInference fastInference() const { return fast::FastInference(net.fast, normalization); }
+  // The fast system's inference path with this model's statistics; sampleSteps > 0 overrides
+  // the config's K.
+  fast::FastInference fastInference(int sampleSteps = 0) const {
+    return fast::FastInference(net.fast, normalization, sampleSteps);
+  }
 
   const Config& config() const { return config_; }
 

@@ -18,8 +18,9 @@ fast::UavPose uavPose(const worlds::Vec3& position, double yaw_deg) {
 
 }  // namespace
 
-FsdPolicy::FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed)
-    : model_(std::move(model)), seed_(seed), fast_(model_->fastInference()) {}
+FsdPolicy::FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed,
+                     int sampleSteps)
+    : model_(std::move(model)), seed_(seed), fast_(model_->fastInference(sampleSteps)) {}
 
 std::optional<worlds::CameraConfig> FsdPolicy::camera() const {
   worlds::CameraConfig c;
@@ -76,7 +77,7 @@ std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
     model->checkVocabulary(instructions::Tokenizer::load(options.dataset_vocab_path),
                            options.model_path, options.dataset_vocab_path);
   }
-  return std::make_unique<FsdPolicy>(std::move(model), options.seed);
+  return std::make_unique<FsdPolicy>(std::move(model), options.seed, options.sample_steps);
 }
 
 namespace {

@@ -29,7 +29,8 @@ class FsdPolicy : public Policy {
  public:
   // The model is shared: policies for several episodes may fly one model. `seed` seeds the
   // fast system's noise, so that a run is reproducible from it.
-  FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed = 0);
+  FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed = 0,
+            int sampleSteps = 0);
 
   std::string name() const override { return "fsd"; }
   bool needsFrames() const override { return true; }

@@ -110,6 +110,7 @@ struct PolicyOptions {
   // there is one: a learned policy refuses a model made for another vocabulary.
   std::string dataset_vocab_path;
   std::uint64_t seed = 0;  // a sampling policy's seed (fsd: mixSeed(seed, step) per call)
+  int sample_steps = 0;    // fsd: DDIM passes per call, 0 = the model's K
 };
 
 using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyOptions&)>;

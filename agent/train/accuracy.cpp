@@ -1,29 +1,96 @@
 #include "agent/train/accuracy.h"
 
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <thread>
+
 #include "core/random.h"
 
 namespace fsd::agent::train {
 
+namespace {
+
+struct EpisodeTally {
+  long long samples = 0, correct = 0;
+  double agreement = 0;
+  std::array<double, fast::kActionDim> spread{};
+};
+
+EpisodeTally tally(const model::FsdModel& model, const TrainData& data, int e,
+                   const AccuracyOptions& o, fast::FastInference& fast,
+                   const slow::RgbView& blank) {
+  const EpisodeSamples& ep = data.episodes[std::size_t(e)];
+  const slow::TextCache<float> text =
+      model.net.slow.encodeText(o.blank_instruction ? model.tokenize("") : ep.tokens);
+  EpisodeTally r;
+  const int J = std::max(1, o.seeds);
+  for (int t = 0; t < ep.length(); ++t) {
+    fast.setContext(model.net.slow.encodeFrame(text, o.frames ? o.frames->frame(e, t) : blank));
+    const std::vector<sim::Action> previous(ep.actions.begin(), ep.actions.begin() + t);
+    std::array<int, sim::kActionCount> votes{};
+    std::vector<fast::ActionVector> vectors;
+    const std::uint64_t base = mixSeed(mixSeed(o.seed, std::uint64_t(e)), std::uint64_t(t));
+    for (int j = 0; j < J; ++j) {
+      const auto chunk = fast.sample(ep.states[std::size_t(t)], previous,
+                                     J == 1 ? base : mixSeed(base, std::uint64_t(j)));
+      const sim::Action a = chunk.actions.front();
+      ++votes[std::size_t(sim::actionId(a))];
+      vectors.push_back(chunk.vectors.front());
+      ++r.samples;
+      if (a == ep.actions[std::size_t(t)]) ++r.correct;
+    }
+    r.agreement += double(*std::max_element(votes.begin(), votes.end())) / J;
+    for (int d = 0; d < fast::kActionDim; ++d) {
+      double mean = 0, sq = 0;
+      for (const auto& v : vectors) mean += v[std::size_t(d)] / J;
+      for (const auto& v : vectors) sq += (v[std::size_t(d)] - mean) * (v[std::size_t(d)] - mean);
+      r.spread[std::size_t(d)] += std::sqrt(sq / J);
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
 Accuracy teacherForcedAccuracy(const model::FsdModel& model, const TrainData& data,
-                               const std::vector<int>& episodes, const FrameStore* frames,
-                               bool blankInstruction, std::uint64_t seed) {
+                               const std::vector<int>& episodes, const AccuracyOptions& o) {
   const int S = model.config().slow.image_size;
   const std::vector<std::uint8_t> grey(std::size_t(3 * S * S), 128);
   const slow::RgbView blank{grey.data(), S, S, 3L * S};
-  fast::FastInference fast = model.fastInference();
-  Accuracy a;
-  for (int e : episodes) {
-    const EpisodeSamples& ep = data.episodes[std::size_t(e)];
-    const slow::TextCache<float> text =
-        model.net.slow.encodeText(blankInstruction ? model.tokenize("") : ep.tokens);
-    for (int t = 0; t < ep.length(); ++t) {
-      fast.setContext(model.net.slow.encodeFrame(text, frames ? frames->frame(e, t) : blank));
-      const std::vector<sim::Action> previous(ep.actions.begin(), ep.actions.begin() + t);
-      const auto chunk = fast.sample(ep.states[std::size_t(t)], previous,
-                                     mixSeed(mixSeed(seed, std::uint64_t(e)), std::uint64_t(t)));
-      ++a.samples;
-      if (chunk.actions.front() == ep.actions[std::size_t(t)]) ++a.correct;
+  std::vector<EpisodeTally> tallies(episodes.size());
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> errors(std::size_t(std::max(1, o.threads)));
+  auto work = [&](std::size_t w) {
+    try {
+      fast::FastInference fast = model.fastInference(o.sample_steps);
+      for (std::size_t i; (i = next++) < episodes.size();)
+        tallies[i] = tally(model, data, episodes[i], o, fast, blank);
+    } catch (...) {
+      errors[w] = std::current_exception();
     }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < errors.size(); ++w) pool.emplace_back(work, w);
+  for (auto& t : pool) t.join();
+  for (auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  Accuracy a;
+  a.agreement = 0;
+  for (std::size_t i = 0; i < episodes.size(); ++i) {
+    const EpisodeTally& t = tallies[i];
+    a.samples += t.samples;
+    a.correct += t.correct;
+    a.agreement += t.agreement;
+    for (int d = 0; d < fast::kActionDim; ++d) a.spread[std::size_t(d)] += t.spread[std::size_t(d)];
+    a.waypoints += data.episodes[std::size_t(episodes[i])].length();
+  }
+  if (a.waypoints > 0) {
+    a.agreement /= double(a.waypoints);
+    for (double& s : a.spread) s /= double(a.waypoints);
+  } else {
+    a.agreement = 1;
   }
   return a;
 }

@@ -60,8 +60,8 @@ TrainData makeTrainData(const std::vector<sim::Episode>& episodes,
     const auto it = std::find(d.world_files.begin(), d.world_files.end(), e.world);
     if (it == d.world_files.end())
       throw Error("episode " + e.episode_id + ": /world: no world called " + e.world);
-    d.episodes.push_back(samplesOf(e, int(it - d.world_files.begin()), d.vocab, maxTextTokens,
-                                   "episodes"));
+    d.episodes.push_back(
+        samplesOf(e, int(it - d.world_files.begin()), d.vocab, maxTextTokens, "episodes"));
   }
   if (d.episodes.empty()) throw Error("episodes: expected at least one training episode");
   return d;
@@ -74,13 +74,19 @@ TrainData loadTrainData(const std::string& folder, int limit, int maxTextTokens)
     throw Error(folder + ": expected a data set folder with a train split (train.jsonl), found " +
                 (fs::exists(folder) ? "none" : "no such folder"));
   const std::string vocabFile = (fs::path(folder) / "vocab.json").string();
-  TrainData d;
+  TrainData d = loadSplitData(file, instructions::Tokenizer::load(vocabFile), limit, maxTextTokens);
   d.folder = folder;
-  d.vocab = instructions::Tokenizer::load(vocabFile);
-  d.train_sha256 = sha256Hex(readTextFile(file));
-  d.vocab_sha256 = sha256Hex(readTextFile(vocabFile));
+  d.vocab_sha256 = sha256File(vocabFile);
+  return d;
+}
+
+TrainData loadSplitData(const std::string& file, instructions::Tokenizer vocab, int limit,
+                        int maxTextTokens) {
+  TrainData d;
+  d.vocab = std::move(vocab);
+  d.train_sha256 = sha256File(file);
   std::vector<sim::Episode> eps = sim::loadEpisodes(file);
-  if (eps.empty()) throw Error(file + ": expected at least one episode, the train split is empty");
+  if (eps.empty()) throw Error(file + ": expected at least one episode, the split is empty");
   if (limit > 0 && std::size_t(limit) < eps.size()) eps.resize(std::size_t(limit));
   std::map<std::string, int> worldIndex;
   for (const sim::Episode& e : eps) {
@@ -153,8 +159,8 @@ std::vector<int> epochOrder(const std::vector<int>& set, std::uint64_t seed, lon
 
 std::vector<std::vector<SampleRef>> drawBatch(const TrainData& data,
                                               const std::vector<int>& episodeSet,
-                                              const TrainConfig& config, int groups,
-                                              int perEpisode, std::uint64_t seed, int step) {
+                                              const TrainConfig& config, int groups, int perEpisode,
+                                              std::uint64_t seed, int step) {
   const auto n = static_cast<long long>(episodeSet.size());
   std::vector<std::vector<SampleRef>> batch;
   long long cachedEpoch = -1;

@@ -22,16 +22,16 @@ namespace fsd::agent::train {
 // One episode as training sees it; waypoint t (0 .. L-1) is where action t is chosen.
 struct EpisodeSamples {
   std::string episode_id;
-  int world = 0;                           // index into TrainData::worlds
-  std::vector<int> tokens;                 // <bos> words <eos>, as the model tokenizes
-  std::vector<sim::Action> actions;        // the reference actions, stop last (L of them)
-  std::vector<worlds::Pose> poses;         // waypoint t's pose
-  std::vector<fast::StateVector> states;   // s_t: what the tracker knows at waypoint t
+  int world = 0;                          // index into TrainData::worlds
+  std::vector<int> tokens;                // <bos> words <eos>, as the model tokenizes
+  std::vector<sim::Action> actions;       // the reference actions, stop last (L of them)
+  std::vector<worlds::Pose> poses;        // waypoint t's pose
+  std::vector<fast::StateVector> states;  // s_t: what the tracker knows at waypoint t
   int length() const { return int(actions.size()); }
 };
 
 struct TrainData {
-  std::string folder;                  // the data set folder ("" for episodes made in memory)
+  std::string folder;  // the data set folder ("" for episodes made in memory)
   std::vector<std::string> world_files;
   std::vector<worlds::World> worlds;
   std::vector<EpisodeSamples> episodes;
@@ -50,6 +50,9 @@ TrainData makeTrainData(const std::vector<sim::Episode>& episodes,
 // first `limit` episodes (0 = all). A folder without a train split, an empty one, or an
 // episode without reference actions and path: one-line fsd::Error naming the file.
 TrainData loadTrainData(const std::string& folder, int limit, int maxTextTokens);
+// Any split file (val_seen.jsonl, ...) read the same way, tokenized with `vocab` (a model's).
+TrainData loadSplitData(const std::string& file, instructions::Tokenizer vocab, int limit,
+                        int maxTextTokens);
 
 // Global adaptive normalisation (paper Sec. 3.3): per-dimension mean and std over every
 // waypoint of the data (actions: every reference action; states: every s_t), clipped to the
@@ -74,8 +77,8 @@ struct SampleRef {
 // function of (seed, step) alone, so a resumed run draws the same batches.
 std::vector<std::vector<SampleRef>> drawBatch(const TrainData& data,
                                               const std::vector<int>& episodeSet,
-                                              const TrainConfig& config, int groups,
-                                              int perEpisode, std::uint64_t seed, int step);
+                                              const TrainConfig& config, int groups, int perEpisode,
+                                              std::uint64_t seed, int step);
 
 // TW-MSE's weight of waypoint t of an episode of L actions (TrainConfig::tw_max); 1 for MSE.
 double timeWeight(const TrainConfig& config, int t, int length);

@@ -50,8 +50,8 @@ double readReal(json::ObjectReader& r, const RealField& f, double current) {
   const auto v = r.optionalNumber(f.name);
   if (!v) return current;
   if (!(*v >= f.min && *v <= f.max))
-    r.failAt(f.name, "a number from " + json::Json(f.min).dump() + " to " +
-                         json::Json(f.max).dump());
+    r.failAt(f.name,
+             "a number from " + json::Json(f.min).dump() + " to " + json::Json(f.max).dump());
   return *v;
 }
 
@@ -164,6 +164,7 @@ TrainConfig parseTrainConfig(const std::string& text, const std::string& label) 
   c.stop_weight = readReal(r, {"stop_weight", 0.01, 1000}, c.stop_weight);
   c.turn_weight = readReal(r, {"turn_weight", 0.01, 1000}, c.turn_weight);
   c.unk_rate = readReal(r, {"unk_rate", 0, 1}, c.unk_rate);
+  c.aux_weight = readReal(r, {"aux_weight", 0, 100}, c.aux_weight);
   if (const json::Json* v = r.get("stage1")) c.stage1 = readStage(label, *v, "/stage1", c.stage1);
   if (const json::Json* v = r.get("stage2")) c.stage2 = readStage(label, *v, "/stage2", c.stage2);
   if (const json::Json* v = r.get("stage2_lora")) {
@@ -191,6 +192,7 @@ std::string trainConfigJson(const TrainConfig& c) {
   doc["stop_weight"] = c.stop_weight;
   doc["turn_weight"] = c.turn_weight;
   doc["unk_rate"] = c.unk_rate;
+  doc["aux_weight"] = c.aux_weight;
   writeIntFields(doc, c, kFields);
   doc["stage1"] = stageJson(c.stage1);
   doc["stage2"] = stageJson(c.stage2);

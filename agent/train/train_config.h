@@ -47,6 +47,8 @@ struct TrainConfig {
   // Each instruction word (not <bos>/<eos>) becomes <unk> with this probability, so that the
   // unseen city's unknown words meet a trained <unk> embedding.
   double unk_rate = 0.05;
+  // Stage 1's auxiliary next-action cross-entropy on VL_sf, relative to TW-MSE (0 = off).
+  double aux_weight = 1;
   // Train-split episodes used (the first N; 0 = all). Their frames are rendered once, held in
   // memory for stage 1, and turned into the VL_sf cache of stage 2.
   int episodes = 0;

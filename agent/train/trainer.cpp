@@ -1,19 +1,20 @@
 #include "agent/train/trainer.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <sstream>
-#include <atomic>
-#include <map>
 #include <thread>
 
 #include "agent/fast/diffusion.h"
 #include "agent/model/config_json.h"
 #include "agent/nn/lora.h"
+#include "agent/nn/loss.h"
 #include "agent/nn/optim.h"
 #include "agent/nn/safetensors.h"
 #include "agent/train/frames.h"
@@ -42,8 +43,8 @@ struct GroupBatch {
 };
 
 GroupBatch makeGroup(const TrainData& data, const std::vector<SampleRef>& refs,
-                     const TrainConfig& config, const fast::Normalization& norm,
-                     std::uint64_t seed, bool dropText) {
+                     const TrainConfig& config, const fast::Normalization& norm, std::uint64_t seed,
+                     bool dropText) {
   const fast::Config& fc = config.model.fast;
   const int W = int(refs.size()), H = fc.horizon, N = fc.history;
   GroupBatch g;
@@ -126,8 +127,8 @@ void addGrads(const std::vector<float>& g, const nn::ParamList<float>& list) {
   const float* p = g.data();
   for (const auto& n : list) {
     if (!n.param->frozen)
-      n.param->grad += Eigen::Map<const nn::RMat<float>>(p, n.param->value.rows(),
-                                                          n.param->value.cols());
+      n.param->grad +=
+          Eigen::Map<const nn::RMat<float>>(p, n.param->value.rows(), n.param->value.cols());
     p += n.param->size();
   }
 }
@@ -179,8 +180,10 @@ void saveCheckpoint(const std::string& path, const Checkpoint& c,
   if (adam) {
     const auto& ap = adam->params();
     for (std::size_t i = 0; i < ap.size(); ++i) {
-      d.tensors.push_back(record("adam_m." + ap[i].name, adam->firstMoments()[i], ap[i].param->shape));
-      d.tensors.push_back(record("adam_v." + ap[i].name, adam->secondMoments()[i], ap[i].param->shape));
+      d.tensors.push_back(
+          record("adam_m." + ap[i].name, adam->firstMoments()[i], ap[i].param->shape));
+      d.tensors.push_back(
+          record("adam_v." + ap[i].name, adam->secondMoments()[i], ap[i].param->shape));
     }
   }
   nn::writeSafetensors(path, d);
@@ -271,6 +274,40 @@ void forGroups(int groups, int threads, const std::function<void(int, int)>& fn)
     if (e) std::rethrow_exception(e);
 }
 
+// Stage 1's auxiliary head: the next action's class (of the 8 primitives) from VL_sf
+// (mean over its M tokens) and the state, by cross-entropy. It gives the slow system a direct
+// gradient, where the DiT's reaches it only through its adaLN-gated cross-attention; it is
+// not part of the model.
+struct AuxHead {
+  static constexpr int kHidden = 128;
+  nn::Linear<float> fc1, fc2;
+  nn::Activation<float> act;
+  explicit AuxHead(int dim)
+      : fc1(dim + fast::kStateDim, kHidden), fc2(kHidden, sim::kActionCount) {}
+  void init(Rng& rng) {
+    fc1.init(rng);
+    fc2.init(rng);
+  }
+  void addParams(nn::ParamList<float>& out) {
+    fc1.addParams("aux.fc1", out);
+    fc2.addParams("aux.fc2", out);
+  }
+  // The mean cross-entropy over the W samples; adds gradScale x its gradient to dvl.
+  double step(const Mat<float>& vl, const Mat<float>& states, int M,
+              const std::vector<int>& targets, float gradScale, Mat<float>& dvl) {
+    const int W = int(states.cols()), D = int(vl.rows());
+    Mat<float> in(D + fast::kStateDim, W);
+    for (int s = 0; s < W; ++s) in.col(s).head(D) = vl.middleCols(s * M, M).rowwise().mean();
+    in.bottomRows(fast::kStateDim) = states;
+    const Mat<float> logits = fc2.forward(act.forward(fc1.forward(in)));
+    Mat<float> dlogits;
+    const double ce = nn::softmaxCrossEntropy(logits, targets, &dlogits);
+    const Mat<float> din = fc1.backward(act.backward(fc2.backward(dlogits * gradScale)));
+    for (int s = 0; s < W; ++s) dvl.middleCols(s * M, M).colwise() += din.col(s).head(D) / float(M);
+    return ce;
+  }
+};
+
 using Clock = std::chrono::steady_clock;
 
 struct StageRun {
@@ -326,9 +363,9 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
       subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
       stats = &subset;
     }
-    const std::string source =
-        "train split" + (options.data_label.empty() ? "" : " of " + options.data_label) + ", " +
-        std::to_string(E) + " episodes";
+    const std::string source = "train split" +
+                               (options.data_label.empty() ? "" : " of " + options.data_label) +
+                               ", " + std::to_string(E) + " episodes";
     ck.normalization = fitNormalization(*stats, source);
   }
   m.normalization = ck.normalization;
@@ -344,8 +381,10 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   };
   int globalStep = 0;  // optimiser steps of the run so far, for stop_after and loss.csv
   const int steps1 = config.stage1.steps, steps2 = config.stage2.steps;
-  if (ck.stage == 2) globalStep = steps1 + ck.step;
-  else globalStep = ck.step;
+  if (ck.stage == 2)
+    globalStep = steps1 + ck.step;
+  else
+    globalStep = ck.step;
   LossLog log(join(run, "loss.csv"), options.resume, ck.stage, globalStep);
   double lastLoss = 0;
 
@@ -359,8 +398,11 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     });
   }
 
+  // params: what the optimiser trains; saveList: what a checkpoint holds (the whole network,
+  // and stage 1's auxiliary head).
   auto runStage = [&](int stage, const StageConfig& sc, nn::ParamList<float> params,
-                      auto& replicas, auto replicaParams, auto forwardBackward) -> bool {
+                      const nn::ParamList<float>& saveList, auto& replicas, auto replicaParams,
+                      auto forwardBackward) -> bool {
     nn::AdamW<float>::Config ac;
     ac.lr = sc.lr;
     ac.weightDecay = config.weightDecay();
@@ -381,7 +423,8 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     const auto stageStart = Clock::now();
     for (int step = start; step < sc.steps; ++step) {
       const double lr = nn::warmupCosineLr(step, sc.warmup, sc.steps, sc.lr, sc.min_lr);
-      const auto refs = drawBatch(data, episodeSet, config, sc.episodes, sc.samples, stageSeed, step);
+      const auto refs =
+          drawBatch(data, episodeSet, config, sc.episodes, sc.samples, stageSeed, step);
       std::vector<GroupBatch> groups;
       for (int g = 0; g < sc.episodes; ++g)
         groups.push_back(makeGroup(data, refs[std::size_t(g)], config, m.normalization,
@@ -439,7 +482,7 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
           c.step = 0;
           saveCheckpoint(ckptFile, c, m.net.params(), nullptr, configText);
         } else {
-          saveCheckpoint(ckptFile, c, m.net.params(), &adam, configText);
+          saveCheckpoint(ckptFile, c, saveList, &adam, configText);
         }
       }
       if (stopNow && done < sc.steps) return false;
@@ -453,33 +496,55 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   bool finished = true;
   // ---- stage 1: end to end
   if (ck.stage == 1 && steps1 > 0) {
-    if (saved) loadTensors(*saved, ckptFile, m.net.params(), nullptr);
-    std::vector<std::unique_ptr<model::FsdNet<float>>> replicas;
+    // The auxiliary head trains with stage 1 only (docs/internals/train.md).
+    AuxHead aux(mc.slow.dim);
+    {
+      Rng rng(mixSeed(config.seed, 0xA0C5));
+      aux.init(rng);
+    }
+    nn::ParamList<float> all = m.net.params();
+    if (config.aux_weight > 0) aux.addParams(all);
+    if (saved) loadTensors(*saved, ckptFile, all, nullptr);
+    struct Replica {
+      model::FsdNet<float> net;
+      AuxHead aux;
+    };
+    std::vector<std::unique_ptr<Replica>> replicas;
     for (int i = 0; i < threads; ++i)
-      replicas.push_back(std::make_unique<model::FsdNet<float>>(mc, int(data.vocab.size())));
-    const int S = mc.slow.image_size;
+      replicas.push_back(std::unique_ptr<Replica>(
+          new Replica{model::FsdNet<float>(mc, int(data.vocab.size())), AuxHead(mc.slow.dim)}));
+    const int S = mc.slow.image_size, M = mc.slow.queries;
+    const double batchSamples = config.stage1.batchSamples();
     finished = runStage(
-        1, config.stage1, m.net.params(), replicas,
-        [](model::FsdNet<float>& n) { return n.params(); },
-        [&](model::FsdNet<float>& net, const GroupBatch& g, double norm) {
-          model::FsdNet<float>::Batch b;
-          b.texts = {g.tokens};
+        1, config.stage1, all, all, replicas,
+        [&](Replica& r) {
+          nn::ParamList<float> l = r.net.params();
+          if (config.aux_weight > 0) r.aux.addParams(l);
+          return l;
+        },
+        [&](Replica& r, const GroupBatch& g, double norm) {
           const int W = int(g.refs.size());
-          b.images.resize(3 * S * S, W);
+          Mat<float> images(3 * S * S, W);
           for (int s = 0; s < W; ++s)
-            b.images.col(s) =
-                slow::imageColumn<float>(frames.frame(g.refs[std::size_t(s)].episode,
-                                                      g.refs[std::size_t(s)].t),
-                                         S);
-          b.textOf.assign(std::size_t(W), 0);
-          b.states = g.states;
-          b.history = g.history;
-          b.noisy = g.noisy;
-          b.steps = g.steps;
-          const Mat<float> pred = net.forward(b);
+            images.col(s) = slow::imageColumn<float>(
+                frames.frame(g.refs[std::size_t(s)].episode, g.refs[std::size_t(s)].t), S);
+          const Mat<float> vl =
+              r.net.slow.forward({g.tokens}, images, std::vector<int>(std::size_t(W), 0));
+          const Mat<float> pred = r.net.fast.forward(g.states, g.history, g.noisy, g.steps, vl,
+                                                     nn::Layout::uniform(W, M));
           Mat<float> dpred;
-          const double loss = groupLoss(pred, g, norm, dpred);
-          net.backward(dpred);
+          double loss = groupLoss(pred, g, norm, dpred);
+          Mat<float> dvl = r.net.fast.backward(dpred).dcontext;
+          if (config.aux_weight > 0) {
+            const EpisodeSamples& e = data.episodes[std::size_t(g.refs[0].episode)];
+            std::vector<int> targets;
+            for (const SampleRef& ref : g.refs)
+              targets.push_back(sim::actionId(e.actions[std::size_t(ref.t)]));
+            // The batch's mean cross-entropy, in the units of the TW-MSE sum over its groups.
+            const double scale = config.aux_weight * W / batchSamples * norm;
+            loss += scale * r.aux.step(vl, g.states, M, targets, float(scale / norm), dvl);
+          }
+          r.net.slow.backward(dvl);
           return loss;
         });
     if (finished) {
@@ -547,8 +612,9 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
       replicas.push_back(std::make_unique<fast::FastSystem<float>>(mc.fast, D));
       if (config.stage2_lora) addAdapters(*replicas.back());
     }
+    const nn::ParamList<float> whole = m.net.params();
     finished = runStage(
-        2, config.stage2, fastParams, replicas,
+        2, config.stage2, fastParams, whole, replicas,
         [](fast::FastSystem<float>& f) {
           nn::ParamList<float> l;
           f.addParams("fast", l);

@@ -44,9 +44,9 @@ struct TrainOptions {
 
 struct TrainResult {
   model::FsdModel model;
-  int steps = 0;           // optimiser steps of both stages
-  double final_loss = 0;   // the mean loss of the last logged interval
-  bool finished = false;   // false when stop_after cut the run short
+  int steps = 0;          // optimiser steps of both stages
+  double final_loss = 0;  // the mean loss of the last logged interval
+  bool finished = false;  // false when stop_after cut the run short
 };
 
 // Trains on `data`, writing the run folder. A fresh run refuses an existing folder; a resumed

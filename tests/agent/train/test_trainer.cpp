@@ -20,8 +20,9 @@ namespace {
 // actions and 3 of the 9 second ones at best), so a model that reads it scores >= 95 % and one
 // that does not at most 15 / 27 = 56 %.
 std::vector<fsd::sim::Episode> forkEpisodes() {
-  const std::vector<std::pair<const char*, Action>> moves = {
-      {"fly forward", Action::Forward9}, {"turn left", Action::TurnLeft}, {"climb", Action::Ascend}};
+  const std::vector<std::pair<const char*, Action>> moves = {{"fly forward", Action::Forward9},
+                                                             {"turn left", Action::TurnLeft},
+                                                             {"climb", Action::Ascend}};
   std::vector<fsd::sim::Episode> out;
   for (const auto& [xt, xa] : moves)
     for (const auto& [yt, ya] : moves) {
@@ -52,9 +53,9 @@ train::TrainData forkData(int maxTokens) {
   const auto eps = forkEpisodes();
   std::vector<std::string> texts;
   for (const auto& e : eps) texts.push_back(e.instruction);
-  return train::makeTrainData(
-      eps, {{"park", fsd::worlds::loadWorld(fsd::test::exampleWorld("park"))}},
-      fsd::instructions::Tokenizer::build(texts), maxTokens);
+  return train::makeTrainData(eps,
+                              {{"park", fsd::worlds::loadWorld(fsd::test::exampleWorld("park"))}},
+                              fsd::instructions::Tokenizer::build(texts), maxTokens);
 }
 
 train::TrainConfig learningConfig() {
@@ -87,13 +88,30 @@ TEST_CASE("a trained model follows the instruction that tells equal starts apart
   fsd::worlds::CameraConfig cam;
   cam.width = cam.height = config.model.slow.image_size;
   const auto frames = train::FrameStore::render(data, all, cam, 1);
-  const auto read = train::teacherForcedAccuracy(r.model, data, all, &frames, false, 3);
-  const auto blind = train::teacherForcedAccuracy(r.model, data, all, &frames, true, 3);
+  train::AccuracyOptions ao;
+  ao.frames = &frames;
+  ao.seed = 3;
+  const auto read = train::teacherForcedAccuracy(r.model, data, all, ao);
+  ao.blank_instruction = true;
+  const auto blind = train::teacherForcedAccuracy(r.model, data, all, ao);
   INFO("with the instruction " << read.correct << "/" << read.samples << ", blanked "
                                << blind.correct << "/" << blind.samples);
   CHECK(read.samples == 27);
   CHECK(read.rate() >= 0.95);
   CHECK(blind.rate() < 0.60);
+  // Threads change nothing; several seeds per waypoint measure the sampling's spread.
+  ao.blank_instruction = false;
+  ao.seeds = 4;
+  const auto one = train::teacherForcedAccuracy(r.model, data, all, ao);
+  ao.threads = 2;
+  const auto two = train::teacherForcedAccuracy(r.model, data, all, ao);
+  CHECK(one.samples == 108);
+  CHECK(one.correct == two.correct);
+  CHECK(one.agreement == two.agreement);
+  CHECK(one.spread == two.spread);
+  CHECK(one.agreement > 0.25);
+  CHECK(one.agreement <= 1);
+  CHECK(one.spread[0] >= 0);
 }
 
 TEST_CASE("training gives the same weights with 1 or 2 threads, and after a resume [gl]") {
@@ -222,7 +240,7 @@ TEST_CASE("training configs: presets, round trip and one-line errors") {
   CHECK_THROWS_WITH(
       train::parseTrainConfig(head + R"("model": {"fast": {"horizon": 3}}})", "c.json"),
       Catch::Contains("c.json: /model/fast/horizon: expected 1, 2 or 4"));
-  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("stage1": {"lr": 0.1, "min_lr": 0.5}})",
-                                            "c.json"),
-                    Catch::Contains("/stage1/min_lr: expected at most lr"));
+  CHECK_THROWS_WITH(
+      train::parseTrainConfig(head + R"("stage1": {"lr": 0.1, "min_lr": 0.5}})", "c.json"),
+      Catch::Contains("/stage1/min_lr: expected at most lr"));
 }
