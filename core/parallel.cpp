@@ -36,6 +36,16 @@ void parallelEpisodes(long long count, const ParallelOptions& options,
       }
       ++done;
     }
+    if (options.worker_done) {
+      try {
+        options.worker_done(t);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        // A job's failure is the one to report; a clean-up failure only when there is none.
+        if (!failure) failure = std::current_exception();
+        failed = true;
+      }
+    }
   };
 
   std::vector<std::thread> pool;

@@ -12,6 +12,9 @@ struct ParallelOptions {
   int threads = 1;      // at least one is used
   ProgressFn progress;  // called from the calling thread, about 4 times a second
   int progress_interval_ms = 250;
+  // Called on each worker thread after its last job, failed or not: per-thread state that
+  // belongs to its thread (a GL context is current only where it was made) is released there.
+  std::function<void(int worker)> worker_done;
 };
 
 // Calls run(worker, index) for every index in [0, count), worker in [0, threads) naming the thread

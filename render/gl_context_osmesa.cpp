@@ -43,6 +43,9 @@ class OsmesaContext final : public GlContext {
   }
 
   void makeCurrent() override {
+    // Cheap when nothing changes: an environment asks before every frame, since another one on
+    // the same thread (an evaluation keeps one per world) may have made its own context current.
+    if (OSMesaGetCurrentContext() == context_) return;
     // OSMesa needs a colour buffer to bind; the renderer draws into its own framebuffer
     // objects, so a single pixel is enough.
     if (!OSMesaMakeCurrent(context_, pixel_, GL_UNSIGNED_BYTE, 1, 1)) {

@@ -13,6 +13,8 @@ namespace fsd::sim {
 enum class EndReason { None, Stop, Collision, StepLimit, OutOfBounds };
 // "stop", "collision", "step_limit", "out_of_bounds"; nullptr for None (JSON null).
 const char* toString(EndReason r);
+// The word back to the reason; nullopt for any other word (None has no word: it is JSON null).
+std::optional<EndReason> parseEndReason(const std::string& word);
 
 struct Contact {
   worlds::Vec3 point;

@@ -15,6 +15,14 @@ const char* toString(EndReason r) {
   return nullptr;
 }
 
+std::optional<EndReason> parseEndReason(const std::string& word) {
+  for (EndReason r :
+       {EndReason::Stop, EndReason::Collision, EndReason::StepLimit, EndReason::OutOfBounds}) {
+    if (word == toString(r)) return r;
+  }
+  return std::nullopt;
+}
+
 double roundForFile(double value, double quantum) {
   if (!std::isfinite(value)) return value;
   // Dividing by the whole number 1 / quantum gives the double nearest the decimal, which

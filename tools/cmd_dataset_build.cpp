@@ -7,33 +7,9 @@
 #include "instructions/dataset.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
+#include "tools/progress.h"
 
 namespace {
-
-// "\r[#####.....] 1200/30000   4.0 %  310 ep/s  ETA 1m33s" on stderr, redrawn in place.
-class ProgressBar {
- public:
-  explicit ProgressBar(const char* what) : what_(what), start_(std::chrono::steady_clock::now()) {}
-  void operator()(long long done, long long total) {
-    const double s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const double rate = s > 0 ? static_cast<double>(done) / s : 0;
-    const double frac = total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1;
-    const int filled = static_cast<int>(frac * 30);
-    const long long eta =
-        rate > 0 ? static_cast<long long>(static_cast<double>(total - done) / rate) : 0;
-    std::fprintf(stderr, "\r%s [%s%s] %lld/%lld %5.1f %% %6.0f ep/s  ETA %lldm%02llds ", what_,
-                 std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                 std::string(static_cast<std::size_t>(30 - filled), '.').c_str(), done, total,
-                 100 * frac, rate, eta / 60, eta % 60);
-    if (done >= total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  const char* what_;
-  std::chrono::steady_clock::time_point start_;
-};
 
 void setupDatasetBuild(CLI::App& parent) {
   struct Args {
@@ -76,7 +52,7 @@ void setupDatasetBuild(CLI::App& parent) {
                                   ", got \"" + fsd::printable(args->unseen, 200) + "\"");
     }
     c.unseen_style = *style;
-    ProgressBar bar("building");
+    fsd::tools::ProgressBar bar("building");
     fsd::instructions::ProgressFn progress;
     if (!args->quiet) progress = [&bar](long long d, long long t) { bar(d, t); };
     const auto t0 = std::chrono::steady_clock::now();

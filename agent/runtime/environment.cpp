@@ -33,6 +33,10 @@ Environment::Render& Environment::renderer() {
     r->context = render::GlContext::create();
     r->renderer = std::make_unique<render::SceneRenderer>(sim_->world());
     render_ = std::move(r);
+  } else {
+    // Several environments may render on one thread (an evaluation keeps one per world): the
+    // context current is the last one made or used, not necessarily this one's.
+    render_->context->makeCurrent();
   }
   return *render_;
 }

@@ -1,6 +1,7 @@
 // The environment a policy flies in: the simulator (collisions, clearance, ray-cast depth) and,
 // only when someone asks for a frame, the renderer. The GL context is made on first use, on the
-// calling thread, and all frames must then be taken on that thread.
+// calling thread, and all frames must then be taken on that thread. Several environments may
+// render on one thread: each makes its own context current before it draws.
 #pragma once
 
 #include <memory>

@@ -71,7 +71,9 @@ std::optional<std::uint64_t> FsdPolicy::vlsfVersion() const {
 
 std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
   if (options.model_path.empty()) throw Error("policy 'fsd' needs a `model` file");
-  auto model = std::make_shared<const model::FsdModel>(model::FsdModel::load(options.model_path));
+  std::shared_ptr<const model::FsdModel> model = options.model;
+  if (!model)
+    model = std::make_shared<const model::FsdModel>(model::FsdModel::load(options.model_path));
   if (!options.dataset_vocab_path.empty()) {
     model->checkVocabulary(instructions::Tokenizer::load(options.dataset_vocab_path),
                            options.model_path, options.dataset_vocab_path);

@@ -28,6 +28,9 @@ class Mat;
 namespace fsd::sim {
 struct DepthImage;
 }
+namespace fsd::agent::model {
+class FsdModel;
+}
 
 namespace fsd::agent {
 
@@ -106,6 +109,9 @@ struct PolicyOptions {
   std::optional<std::vector<sim::Action>> reference_actions;
   std::string episode_id;  // names the episode in the oracle's error
   std::string model_path;  // a learned policy's model file
+  // The model of model_path, already loaded: an evaluation loads it once and its episodes'
+  // policies share it (a model is read-only while it flies). Empty: the factory loads model_path.
+  std::shared_ptr<const model::FsdModel> model;
   // The vocabulary of the episodes' data set (DIR/vocab.json beside the episode file), when
   // there is one: a learned policy refuses a model made for another vocabulary.
   std::string dataset_vocab_path;

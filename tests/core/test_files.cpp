@@ -3,8 +3,10 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -85,4 +87,36 @@ TEST_CASE("parallelEpisodes keeps a non-Error exception as it is", "[core][paral
     last = done;
   };
   fsd::parallelEpisodes(3, o, [](int, long long) {});
+}
+
+TEST_CASE("parallelEpisodes calls worker_done once on each worker's own thread",
+          "[core][parallel]") {
+  for (bool fail : {false, true}) {
+    std::mutex mutex;
+    std::vector<std::thread::id> jobThread(2), doneThread(2);
+    std::vector<int> doneCalls(2, 0);
+    fsd::ParallelOptions o;
+    o.threads = 2;
+    o.worker_done = [&](int worker) {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++doneCalls[std::size_t(worker)];
+      doneThread[std::size_t(worker)] = std::this_thread::get_id();
+    };
+    const std::string msg = errorOf([&] {
+      fsd::parallelEpisodes(20, o, [&](int worker, long long i) {
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          jobThread[std::size_t(worker)] = std::this_thread::get_id();
+        }
+        // Both workers take a job before either can finish.
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        if (fail && i == 3) throw fsd::Error("episode 3");
+      });
+    });
+    CHECK(msg == (fail ? "episode 3" : ""));
+    for (int w = 0; w < 2; ++w) {
+      CHECK(doneCalls[std::size_t(w)] == 1);
+      CHECK(doneThread[std::size_t(w)] == jobThread[std::size_t(w)]);
+    }
+  }
 }

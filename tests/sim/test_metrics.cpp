@@ -167,3 +167,26 @@ TEST_CASE("the metrics value and the metrics line are the same object", "[sim][m
   CHECK_FALSE(metricsToJson(m, false).contains("schema"));
   CHECK(metricsToJson(m)["spl"].is_null());
 }
+
+TEST_CASE("metrics read back as the file states them; a bad field is named", "[sim][metrics]") {
+  for (MetricConvention c : {MetricConvention::Textbook, MetricConvention::OpenFly}) {
+    const auto m = computeMetrics(flight(EndReason::Collision, true), input(), c);
+    const fsd::json::Json j = metricsToJson(m);
+    const EpisodeMetrics back = metricsFromJson("e.jsonl:3", j, "/metrics");
+    // Read back and written again: the same bytes, so a resumed evaluation writes what an
+    // uninterrupted one does.
+    CHECK(metricsToJson(back).dump() == j.dump());
+    CHECK(back.convention == c);
+    CHECK(back.collided);
+    CHECK(back.spl.has_value() == m.spl.has_value());
+  }
+  fsd::json::Json j = metricsToJson(computeMetrics(flight(), input()));
+  j["success"] = 1;
+  CHECK_THROWS_WITH(metricsFromJson("e.jsonl:3", j, "/metrics"),
+                    "e.jsonl:3: /metrics/success: expected true or false, got 1");
+  j = metricsToJson(computeMetrics(flight(), input()));
+  j["convention"] = "vln";
+  CHECK_THROWS_WITH(metricsFromJson("e.jsonl:3", j, "/metrics"),
+                    "e.jsonl:3: /metrics/convention: expected a metrics convention, got \"vln\"");
+  CHECK(aggregateToJson(aggregate({computeMetrics(flight(), input())}))["episodes"] == 1);
+}

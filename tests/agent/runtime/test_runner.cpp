@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <opencv2/core.hpp>
 
 #include "agent/runtime/environment.h"
 #include "agent/runtime/episode_runner.h"
@@ -175,4 +176,24 @@ TEST_CASE("a run dump is refused over a folder of other files, with the one --fo
                         ": expected a run dump (with trajectory.json) to replace, got a "
                         "folder that is not one");
   CHECK(std::filesystem::exists(out / "keep.txt"));
+}
+
+// An evaluation keeps one environment per world on each thread: frames taken in turns from two
+// of them must be each one's own, as if it were alone on the thread.
+TEST_CASE("two environments on one thread each render their own world", "[gl][runner]") {
+  EnvironmentConfig cfg;
+  cfg.camera.width = cfg.camera.height = 48;
+  const worlds::Pose pose{{0, -110, 20}, worlds::degToRad(90)};
+  auto alone = [&](const std::string& world) {
+    Environment env(worlds::loadWorld(exampleWorld(world)), cfg);
+    return env.frame(pose).clone();
+  };
+  const cv::Mat demo = alone("demo"), downtown = alone("downtown");
+  REQUIRE(cv::norm(demo, downtown, cv::NORM_L1) > 0);
+  Environment a(worlds::loadWorld(exampleWorld("demo")), cfg);
+  Environment b(worlds::loadWorld(exampleWorld("downtown")), cfg);
+  for (int round = 0; round < 2; ++round) {
+    CHECK(cv::norm(a.frame(pose), demo, cv::NORM_L1) == 0);
+    CHECK(cv::norm(b.frame(pose), downtown, cv::NORM_L1) == 0);
+  }
 }

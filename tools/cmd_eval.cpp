@@ -1,0 +1,80 @@
+// `fsdvln eval`: a policy flown over an episode file into an evaluation folder (episodes.jsonl,
+// summary.json, summary.md, timing.jsonl); resumable. The work is agent/eval's.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+
+#include "agent/eval/evaluation.h"
+#include "agent/runtime/policy.h"
+#include "core/text.h"
+#include "tools/command.h"
+#include "tools/parse_args.h"
+#include "tools/progress.h"
+
+namespace {
+
+void setupEval(CLI::App& parent) {
+  struct Args {
+    fsd::agent::eval::EvalConfig config;
+    std::string metrics = "textbook";
+    std::optional<long long> limit;
+    bool quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  fsd::agent::eval::EvalConfig& c = args->config;
+  CLI::App* cmd = parent.add_subcommand(
+      "eval",
+      "Fly a policy over an episode file, episodes in parallel and resumable: episodes.jsonl, "
+      "summary.json (fsdvln.eval/1), summary.md, timing.jsonl");
+  cmd->add_option("--data", c.data, "episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl")
+      ->required();
+  cmd->add_option("--policy", c.policy, "a registered policy: fsd, oracle, ...")->required();
+  cmd->add_option("--model", c.model, "the policy's model file (fsd needs one)");
+  cmd->add_option("--threads", c.threads, "worker threads (the result does not depend on it)")
+      ->capture_default_str()
+      ->check(fsd::tools::integerFrom(1, 64));
+  cmd->add_option("--limit", args->limit, "only the first N episodes")
+      ->check(fsd::tools::integerFrom(1, 1000000000));
+  cmd->add_option("--seed", c.seed, "episode i flies with the seed mixSeed(S, i)")
+      ->capture_default_str();
+  cmd->add_flag("--blank-frames", c.blank_frames,
+                "replace every frame by a mid-grey (128) image of its size: language alone");
+  cmd->add_option("--metrics", args->metrics,
+                  "metrics convention: textbook, aerialvln, openfly, citynav, traveluav")
+      ->capture_default_str();
+  cmd->add_option("--out", c.out,
+                  "the evaluation folder (refused if it holds a finished one, see --force)")
+      ->required();
+  cmd->add_flag("--force", c.force,
+                "replace an earlier evaluation in --out, and start an unfinished one over");
+  cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  cmd->callback([args] {
+    fsd::agent::eval::EvalConfig config = args->config;
+    config.limit = args->limit;
+    config.convention = fsd::tools::asFlagError(
+        "--metrics", [&] { return fsd::sim::requireConvention(args->metrics); });
+    const std::vector<std::string> names = fsd::agent::policyNames();
+    if (std::find(names.begin(), names.end(), config.policy) == names.end()) {
+      // makePolicy's own message, named by the flag.
+      fsd::tools::asFlagError("--policy", [&] { return fsd::agent::makePolicy(config.policy); });
+    }
+    fsd::tools::ProgressBar bar("eval");
+    std::function<void(const fsd::agent::eval::EvalProgress&)> progress;
+    if (!args->quiet) {
+      progress = [&bar](const fsd::agent::eval::EvalProgress& p) {
+        // Fixed width, so that a shorter figure never leaves a digit of the last one behind.
+        const std::string sr =
+            p.done > 0 ? fsd::format("SR %5.1f %%", 100.0 * double(p.successes) / double(p.done))
+                       : "SR   -  ";
+        bar.update(p.done, p.total, p.resumed, sr);
+      };
+    }
+    const auto report = fsd::agent::eval::evaluate(config, progress);
+    fsd::tools::printLine(fsd::printable("eval: " + report.summary));
+  });
+}
+
+}  // namespace
+
+FSDVLN_COMMAND("", 45, setupEval);
