@@ -27,7 +27,8 @@ void setupEval(CLI::App& parent) {
       "eval",
       "Fly a policy over an episode file, episodes in parallel and resumable: episodes.jsonl, "
       "summary.json (fsdvln.eval/1), summary.md, timing.jsonl");
-  cmd->add_option("--data", c.data, "episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl")
+  cmd->add_option("--data", c.data,
+                  "episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl")
       ->required();
   cmd->add_option("--policy", c.policy, "a registered policy: fsd, oracle, ...")->required();
   cmd->add_option("--model", c.model, "the policy's model file (fsd needs one)");

@@ -14,8 +14,7 @@ class ProgressBar {
   // `done` of `total`; `skipped` of the done ones were done before this run started (a resumed
   // evaluation), so the rate and the ETA count only the work this run did. A newline follows
   // the last update (done == total).
-  void update(long long done, long long total, long long skipped = 0,
-              const std::string& note = "");
+  void update(long long done, long long total, long long skipped = 0, const std::string& note = "");
   void operator()(long long done, long long total) { update(done, total); }
 
  private:

@@ -5,8 +5,8 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -55,8 +55,8 @@ Result resultFrom(const std::string& source, Json line, Json timing) {
                                    reader.pointerOf("metrics"));
   const Json& reason = reader.require("reason", "an end reason or null");
   if (!reason.is_null()) {
-    const auto word = reason.is_string() ? sim::parseEndReason(reason.get<std::string>())
-                                         : std::nullopt;
+    const auto word =
+        reason.is_string() ? sim::parseEndReason(reason.get<std::string>()) : std::nullopt;
     if (!word) reader.failAt("reason", "stop, collision, step_limit, out_of_bounds or null");
     r.reason = *word;
   }
@@ -87,8 +87,7 @@ std::string errnoText() {
 // Locked while a run holds it, so that two runs never append to one journal.
 class Journal {
  public:
-  Journal(std::string path, const std::string& out, const Json& header, bool force,
-          long long count)
+  Journal(std::string path, const std::string& out, const Json& header, bool force, long long count)
       : path_(std::move(path)) {
     fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd_ < 0) throw Error(path_ + ": cannot write: " + errnoText());
@@ -151,8 +150,8 @@ class Journal {
       if (head.is_object()) {
         for (const auto& [key, value] : header.items()) {
           if (!head.contains(key) || head[key] != value) {
-            differs = key + " " + (head.contains(key) ? head[key].dump() : "missing") +
-                      " there, " + value.dump() + " now";
+            differs = key + " " + (head.contains(key) ? head[key].dump() : "missing") + " there, " +
+                      value.dump() + " now";
             break;
           }
         }
@@ -215,7 +214,9 @@ const char* reasonKey(sim::EndReason r) {
 }  // namespace
 
 const FolderKind& evaluationKind() {
-  static const FolderKind kind{"an evaluation", "summary.json", kSummarySchema,
+  static const FolderKind kind{"an evaluation",
+                               "summary.json",
+                               kSummarySchema,
                                {"episodes.jsonl", "summary.md", "timing.jsonl"}};
   return kind;
 }
@@ -228,8 +229,8 @@ Interval wilsonInterval(long long successes, long long n, double z) {
   const double z2 = z * z, denom = 1 + z2 / nn;
   const double centre = (p + z2 / (2 * nn)) / denom;
   const double half = z / denom * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn));
-  // At 0 or n successes one end is exactly 0 or 1; rounding must not push it past.
-  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // At 0 or n successes one end is exactly 0 or 1, which rounding would miss by an ulp or two.
+  return {successes == 0 ? 0.0 : centre - half, successes == n ? 1.0 : centre + half};
 }
 
 std::string journalPath(const std::string& out) {
@@ -337,8 +338,8 @@ EvalReport evaluate(const EvalConfig& config,
 
   // Per worker: one environment per world, made, used and destroyed on the worker's thread (a
   // GL context is current only on the thread that made it).
-  const int threads = static_cast<int>(
-      std::max<long long>(1, std::min<long long>(config.threads, pending.size())));
+  const int threads =
+      static_cast<int>(std::max<long long>(1, std::min<long long>(config.threads, pending.size())));
   std::vector<std::map<std::string, std::unique_ptr<Environment>>> environments(
       static_cast<std::size_t>(threads));
   ParallelOptions po;
@@ -394,11 +395,14 @@ EvalReport evaluate(const EvalConfig& config,
     const std::string text = entry.dump() + "\n";
     // Read back from the object the journal holds, as a resumed run reads it.
     Result result = resultFrom(journalPath(config.out), std::move(line), std::move(timing));
-    std::lock_guard<std::mutex> lock(mutex);
-    journal.append(text);
-    successCount += result.metrics.success;
-    results[static_cast<std::size_t>(index)] = std::move(result);
-    ++doneNow;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      journal.append(text);
+      successCount += result.metrics.success;
+      results[static_cast<std::size_t>(index)] = std::move(result);
+      ++doneNow;
+    }
+    if (config.after_journaled) config.after_journaled(index);
   });
   report();
 
@@ -407,9 +411,9 @@ EvalReport evaluate(const EvalConfig& config,
   std::string episodesText, timingText;
   std::vector<sim::EpisodeMetrics> all;
   std::map<std::string, long long> reasons;
-  for (sim::EndReason r : {sim::EndReason::Stop, sim::EndReason::Collision,
-                           sim::EndReason::StepLimit, sim::EndReason::OutOfBounds,
-                           sim::EndReason::None}) {
+  for (sim::EndReason r :
+       {sim::EndReason::Stop, sim::EndReason::Collision, sim::EndReason::StepLimit,
+        sim::EndReason::OutOfBounds, sim::EndReason::None}) {
     reasons[reasonKey(r)] = 0;
   }
   long long wins = 0;
@@ -455,9 +459,9 @@ EvalReport evaluate(const EvalConfig& config,
   ci["high"] = sim::roundForFile(out.success_interval.high);
   summary["success_rate_ci95"] = ci;
   Json ends = Json::object();
-  for (sim::EndReason r : {sim::EndReason::Stop, sim::EndReason::Collision,
-                           sim::EndReason::StepLimit, sim::EndReason::OutOfBounds,
-                           sim::EndReason::None}) {
+  for (sim::EndReason r :
+       {sim::EndReason::Stop, sim::EndReason::Collision, sim::EndReason::StepLimit,
+        sim::EndReason::OutOfBounds, sim::EndReason::None}) {
     ends[reasonKey(r)] = reasons[reasonKey(r)];
   }
   summary["end_reasons"] = ends;
@@ -489,10 +493,9 @@ EvalReport evaluate(const EvalConfig& config,
     endText += (endText.empty() ? "" : ", ") + key + " " + std::to_string(n.get<long long>());
   }
   table.addRow({"end reasons", endText});
-  const std::string markdown = "# Evaluation: " + config.policy + " on " +
-                               data["file"].get<std::string>() + " (" +
-                               sim::toString(config.convention) + " metrics)\n\n" +
-                               table.markdown();
+  const std::string markdown =
+      "# Evaluation: " + config.policy + " on " + data["file"].get<std::string>() + " (" +
+      sim::toString(config.convention) + " metrics)\n\n" + table.markdown();
 
   const fs::path staging(folder.staging());
   writeFileAtomic((staging / "episodes.jsonl").string(), episodesText);
@@ -508,8 +511,8 @@ EvalReport evaluate(const EvalConfig& config,
                 ", SR " + percent(a.success_rate) + " [" + percent(out.success_interval.low) +
                 ", " + percent(out.success_interval.high) + "], OSR " +
                 percent(a.oracle_success_rate) + ", SPL " + optionalFixed(a.spl, 3) + ", NE " +
-                fixed(a.ne_m, 1) + " m, collisions " + percent(a.collision_rate) +
-                "; results in " + config.out;
+                fixed(a.ne_m, 1) + " m, collisions " + percent(a.collision_rate) + "; results in " +
+                config.out;
   return out;
 }
 

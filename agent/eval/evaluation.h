@@ -34,9 +34,12 @@ struct EvalConfig {
   std::uint64_t seed = 0;          // episode i flies with mixSeed(seed, i)
   bool blank_frames = false;       // BlankFramesPolicy around the policy
   sim::MetricConvention convention = sim::MetricConvention::Textbook;
-  std::string out;     // the output folder
-  bool force = false;  // replace an earlier evaluation, or start an unfinished one over
+  std::string out;                // the output folder
+  bool force = false;             // replace an earlier evaluation, or start an unfinished one over
   EnvironmentConfig environment;  // the simulator and the run camera (defaults)
+  // Called on the worker thread once an episode's line is in the journal; what it throws ends
+  // the run as a failing episode would (the tests interrupt a run there, as a kill would).
+  std::function<void(long long index)> after_journaled;
 };
 
 // A 95 % confidence interval (Wilson score) of a rate.
@@ -45,9 +48,9 @@ struct Interval {
 };
 // The 97.5 % quantile of the standard normal: two-sided 95 %.
 inline constexpr double kZ95 = 1.959963984540054;
-// Wilson's score interval for `successes` of `n` (n > 0): centred on (p + z²/2n) / (1 + z²/n),
-// half-width z / (1 + z²/n) * sqrt(p(1 - p)/n + z²/4n²). Unlike p ± z sqrt(p(1-p)/n) it stays in
-// [0, 1] and is not empty at 0 or n successes.
+// Wilson's score interval for `successes` of `n` (n > 0): centred on (p + z^2/2n) / (1 + z^2/n),
+// half-width z / (1 + z^2/n) * sqrt(p(1 - p)/n + z^2/4n^2). Unlike p +- z sqrt(p(1 - p)/n) it
+// stays in [0, 1] and is not empty at 0 or n successes.
 Interval wilsonInterval(long long successes, long long n, double z = kZ95);
 
 struct EvalProgress {
