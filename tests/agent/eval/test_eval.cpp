@@ -224,8 +224,7 @@ TEST_CASE("the same bytes with 1 and 3 threads", "[eval]") {
   CHECK(deterministicFiles(dir / "one") == deterministicFiles(dir / "three"));
 }
 
-TEST_CASE("an interrupted run continues where it stopped and ends with the same bytes",
-          "[eval]") {
+TEST_CASE("an interrupted run continues where it stopped and ends with the same bytes", "[eval]") {
   TempDir dir("eval-resume");
   evaluate(oracleConfig(dir / "whole"));
   const auto whole = deterministicFiles(dir / "whole");
@@ -255,8 +254,7 @@ TEST_CASE("an interrupted run continues where it stopped and ends with the same 
   CHECK_FALSE(fs::exists(journal));
 }
 
-TEST_CASE("an unfinished run with other arguments is refused; --force starts it over",
-          "[eval]") {
+TEST_CASE("an unfinished run with other arguments is refused; --force starts it over", "[eval]") {
   TempDir dir("eval-args");
   EvalConfig c = oracleConfig(dir / "out");
   c.after_journaled = [](long long index) {
@@ -286,7 +284,8 @@ TEST_CASE("a finished evaluation is replaced only with --force, and only one", "
   c.limit = 2;
   evaluate(c);
   const std::string first = slurp(dir / "out/summary.json");
-  CHECK(errorOf([&] { evaluate(c); }) == dir / "out" + ": already exists (use --force to replace it)");
+  CHECK(errorOf([&] { evaluate(c); }) ==
+        dir / "out" + ": already exists (use --force to replace it)");
   c.force = true;
   c.limit = 3;
   evaluate(c);
@@ -306,7 +305,8 @@ TEST_CASE("bad inputs are one line and write nothing", "[eval]") {
   EvalConfig c = oracleConfig(out);
 
   c.data = dir / "none.jsonl";
-  CHECK(errorOf([&] { evaluate(c); }) == dir / "none.jsonl" + ": cannot open: No such file or directory");
+  CHECK(errorOf([&] { evaluate(c); }) ==
+        dir / "none.jsonl" + ": cannot open: No such file or directory");
   checkNothingWritten(out);
 
   std::ofstream(dir / "bad.jsonl") << "{\"schema\": \"fsdvln.episode/1\", \"episode_id\": 3}\n";
@@ -343,9 +343,9 @@ TEST_CASE("bad inputs are one line and write nothing", "[eval]") {
         .save(foreign);
   }
   c.model = foreign;
-  CHECK_THAT(errorOf([&] { evaluate(c); }),
-             Catch::StartsWith(foreign + ": vocabulary differs from " + dataset() +
-                               "/vocab.json's: "));
+  CHECK_THAT(
+      errorOf([&] { evaluate(c); }),
+      Catch::StartsWith(foreign + ": vocabulary differs from " + dataset() + "/vocab.json's: "));
   checkNothingWritten(out);
 
   c = oracleConfig(out);
