@@ -44,4 +44,17 @@ inline int countLines(const std::string& s) {
   return n;
 }
 
+// What the model and eval tests fly: a data set of the demo world (20 episodes, seed 3; 0.3 s)
+// in DIR/ds and an untrained model for its vocabulary (seed 5) in DIR/m.safetensors, both made
+// by the command. The failing command's stderr when one fails, else "".
+inline std::string makeDemoDatasetAndModel(const std::filesystem::path& dir) {
+  const auto ds = runFsdvln("dataset build --worlds " + sourcePath("worlds/examples/demo.json") +
+                            " --episodes 20 --seed 3 --quiet --out " + (dir / "ds").string());
+  if (ds.exit_code != 0) return "dataset build: " + ds.err;
+  const auto init = runFsdvln("model init --data " + (dir / "ds").string() + " --out " +
+                              (dir / "m.safetensors").string() + " --seed 5");
+  if (init.exit_code != 0) return "model init: " + init.err;
+  return "";
+}
+
 }  // namespace fsd::test

@@ -20,7 +20,6 @@ using fsd::test::countLines;
 using fsd::test::folderFiles;
 using fsd::test::runFsdvln;
 using fsd::test::slurp;
-using fsd::test::sourcePath;
 namespace fs = std::filesystem;
 
 namespace {
@@ -29,14 +28,8 @@ namespace {
 const fs::path& scratch() {
   static const fsd::test::TempDir folder("eval-cli");
   static const fs::path dir = [] {
-    const fs::path d = folder.path();
-    const auto ds = runFsdvln("dataset build --worlds " + sourcePath("worlds/examples/demo.json") +
-                              " --episodes 20 --seed 3 --quiet --out " + (d / "ds").string());
-    REQUIRE(ds.exit_code == 0);
-    const auto init = runFsdvln("model init --data " + (d / "ds").string() + " --out " +
-                                (d / "m.safetensors").string() + " --seed 5");
-    REQUIRE(init.exit_code == 0);
-    return d;
+    REQUIRE(fsd::test::makeDemoDatasetAndModel(folder.path()) == "");
+    return folder.path();
   }();
   return dir;
 }
