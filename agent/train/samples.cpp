@@ -7,7 +7,7 @@
 #include "agent/model/fsd_model.h"
 #include "core/error.h"
 #include "core/files.h"
-#include "core/hash.h"
+#include "core/sha256.h"
 #include "worlds/world_json.h"
 
 namespace fsd::agent::train {
