@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
 #include <map>
 
 #include "core/files.h"
@@ -21,6 +24,24 @@ bool isNumberToken(const std::string& t) {
 }
 
 }  // namespace
+
+std::optional<double> Tokenizer::numberValue(const std::string& token) {
+  if (!isNumberToken(token)) return std::nullopt;
+  std::string digits;
+  for (char c : token)
+    if (c != ',') digits += c;
+  char* end = nullptr;
+  const double v = std::strtod(digits.c_str(), &end);
+  if (end != digits.c_str() + digits.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+std::vector<double> Tokenizer::tokenValues() const {
+  std::vector<double> out;
+  for (const std::string& t : tokens_)
+    out.push_back(numberValue(t).value_or(std::numeric_limits<double>::quiet_NaN()));
+  return out;
+}
 
 const std::vector<std::string>& Tokenizer::specialTokens() {
   static const std::vector<std::string> specials = {"<pad>", "<unk>", "<bos>", "<eos>", "<num>"};

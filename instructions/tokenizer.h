@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -34,6 +35,10 @@ class Tokenizer {
   static Tokenizer build(const std::vector<std::string>& texts) { return build(texts, Config()); }
 
   std::vector<std::int32_t> encode(const std::string& text, bool add_bos_eos = false) const;
+  // The value of a number token ("30", "2.5", "1,000" -> 1000); nullopt for words and specials.
+  static std::optional<double> numberValue(const std::string& token);
+  // numberValue of every id, NaN where there is none.
+  std::vector<double> tokenValues() const;
   std::string decode(const std::vector<std::int32_t>& ids) const;
   std::int32_t id(const std::string& token) const;  // kUnk (or kNum for a number) when unknown
   const std::string& token(std::int32_t id) const;  // "<unk>" for an id out of range

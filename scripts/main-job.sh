@@ -1,11 +1,16 @@
 #!/usr/bin/env bash
 # The main job on a shipped world (README command 1 runs it after building): summarise the
-# Figure 4 world, then fly its episode and write the run dump — frames, depth, trajectory,
-# top-down map and the montage of the paper's Figure 4 — to build/runs/figure4.
+# Figure 4 world, then fly its episode twice — the oracle replaying the reference, and the
+# shipped trained model (models/fsd-default.safetensors) following the hand-written instruction
+# — and write both run dumps (frames, depth, trajectory, top-down map, the montage of the
+# paper's Figure 4) to build/runs/figure4 and build/runs/figure4_fsd.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FSDVLN="${1:-build/tools/fsdvln}"
 "$FSDVLN" world info scenarios/figure4_world.json
 mkdir -p build/runs
 "$FSDVLN" play scenarios/figure4.json --out build/runs/figure4 --force
-echo "main job: open build/runs/figure4/montage.png and build/runs/figure4/topdown.png"
+"$FSDVLN" play scenarios/figure4_fsd.json --out build/runs/figure4_fsd --force
+echo "main job: the oracle's flight beside the learned one:"
+echo "  build/runs/figure4/montage.png      build/runs/figure4_fsd/montage.png"
+echo "  build/runs/figure4/topdown.png      build/runs/figure4_fsd/topdown.png"

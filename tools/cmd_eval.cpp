@@ -37,6 +37,9 @@ void setupEval(CLI::App& parent) {
       ->check(fsd::tools::integerFrom(1, 64));
   cmd->add_option("--limit", args->limit, "only the first N episodes")
       ->check(fsd::tools::integerFrom(1, 1000000000));
+  cmd->add_option("--sample-steps", c.sample_steps,
+                  "fsd: DDIM passes per decision (0 = the model's K)")
+      ->check(fsd::tools::integerFrom(0, 100));
   cmd->add_option("--seed", c.seed, "episode i flies with the seed mixSeed(S, i)")
       ->capture_default_str();
   cmd->add_flag("--blank-frames", c.blank_frames,

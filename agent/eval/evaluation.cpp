@@ -257,6 +257,7 @@ EvalReport evaluate(const EvalConfig& config,
   // the model (loaded once, shared by every episode's policy) and the data set's vocabulary.
   PolicyOptions base;
   base.model_path = config.model;
+  base.sample_steps = config.sample_steps;
   if (!config.model.empty()) {
     base.model = std::make_shared<const model::FsdModel>(model::FsdModel::load(config.model));
   }
@@ -299,6 +300,7 @@ EvalReport evaluate(const EvalConfig& config,
   header["episodes"] = count;
   header["seed"] = config.seed;
   header["blank_frames"] = config.blank_frames;
+  header["sample_steps"] = config.sample_steps;
   header["convention"] = sim::toString(config.convention);
 
   StagingFolder folder(config.out, evaluationKind(), config.force);
@@ -449,6 +451,7 @@ EvalReport evaluate(const EvalConfig& config,
   summary["episodes"] = count;
   summary["seed"] = config.seed;
   summary["blank_frames"] = config.blank_frames;
+  summary["sample_steps"] = config.sample_steps;
   summary["convention"] = sim::toString(config.convention);
   summary["metrics"] = sim::aggregateToJson(out.aggregate);
   Json ci;
@@ -475,6 +478,8 @@ EvalReport evaluate(const EvalConfig& config,
   table.addRow({"data", data["file"].get<std::string>() + " (sha256 " + dataHash + ")"});
   table.addRow({"episodes", std::to_string(count) + " of " + std::to_string(episodes.size())});
   table.addRow({"seed", std::to_string(config.seed)});
+  if (config.sample_steps > 0)
+    table.addRow({"sample steps (K)", std::to_string(config.sample_steps)});
   table.addRow({"convention", sim::toString(config.convention)});
   table.addRow({"SR", percent(a.success_rate) + " (95 % Wilson interval " +
                           percent(out.success_interval.low) + " to " +

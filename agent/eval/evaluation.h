@@ -33,6 +33,7 @@ struct EvalConfig {
   std::optional<long long> limit;  // the first N episodes; none: all
   std::uint64_t seed = 0;          // episode i flies with mixSeed(seed, i)
   bool blank_frames = false;       // BlankFramesPolicy around the policy
+  int sample_steps = 0;            // fsd: DDIM passes per decision, 0 = the model's K
   sim::MetricConvention convention = sim::MetricConvention::Textbook;
   std::string out;                // the output folder
   bool force = false;             // replace an earlier evaluation, or start an unfinished one over

@@ -17,7 +17,9 @@ struct Part {
 };
 const std::vector<Part>& parts() {
   static const std::vector<Part> p = {
-      {"slow.text", {"slow.tok_embed.", "slow.text_pos.", "slow.text_blocks.", "slow.text_norm."}},
+      {"slow.text",
+       {"slow.tok_embed.", "slow.num_embed.", "slow.text_pos.", "slow.text_blocks.",
+        "slow.text_norm."}},
       {"slow.vision", {"slow.patch_embed.", "slow.image_pos."}},
       {"slow.fusion", {"slow.queries", "slow.fusion_blocks.", "slow.out_norm."}},
       {"fast.sed", {"fast.sed."}},
@@ -57,6 +59,7 @@ const std::string& requireKey(const std::map<std::string, std::string>& meta,
 
 FsdModel::FsdModel(const Config& config, instructions::Tokenizer v)
     : net(config, int(v.size())), vocab(std::move(v)), config_(config) {
+  net.slow.setTokenValues(vocab.tokenValues());
   normalization = fast::defaultNormalization();
   provenance = "{}";
 }

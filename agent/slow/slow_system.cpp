@@ -139,6 +139,36 @@ SlowSystem<T>::SlowSystem(const Config& c, int vocabSize) : config_(c), vocabSiz
   queries.resize({c.queries, c.dim});
   for (int b = 0; b < c.fusion_blocks; ++b) fusionBlocks.emplace_back(c.dim, c.heads, c.mlp_hidden);
   outNorm = nn::LayerNorm<T>(c.dim);
+  numEmbed = nn::Linear<T>(kNumberFeatures, c.dim, false);
+  tokenFeatures_ = Mat<T>::Zero(kNumberFeatures, vocabSize);
+}
+
+template <typename T>
+nn::Vec<T> numberFeatures(double v) {
+  nn::Vec<T> f(kNumberFeatures);
+  const double twoPi = 6.283185307179586;
+  f << T(1), T(v / 100), T(std::sin(twoPi * v / 20)), T(std::cos(twoPi * v / 20)),
+      T(std::sin(twoPi * v / 50)), T(std::cos(twoPi * v / 50)), T(std::sin(twoPi * v / 200)),
+      T(std::cos(twoPi * v / 200));
+  return f;
+}
+
+template <typename T>
+void SlowSystem<T>::setTokenValues(const std::vector<double>& values) {
+  if (int(values.size()) != vocabSize_)
+    throw Error("slow system: " + std::to_string(values.size()) +
+                " token values for a vocabulary of " + std::to_string(vocabSize_));
+  tokenFeatures_.setZero();
+  for (int id = 0; id < vocabSize_; ++id)
+    if (std::isfinite(values[std::size_t(id)]))
+      tokenFeatures_.col(id) = numberFeatures<T>(values[std::size_t(id)]);
+}
+
+template <typename T>
+Mat<T> SlowSystem<T>::numberColumns(const std::vector<int>& ids) const {
+  Mat<T> f(kNumberFeatures, Eigen::Index(ids.size()));
+  for (std::size_t j = 0; j < ids.size(); ++j) f.col(Eigen::Index(j)) = tokenFeatures_.col(ids[j]);
+  return f;
 }
 
 template <typename T>
@@ -179,7 +209,8 @@ Mat<T> SlowSystem<T>::forward(const std::vector<std::vector<int>>& texts, const 
     lengths.push_back(int(t.size()));
   }
   textLayout_ = Layout::fromLengths(lengths);
-  Mat<T> t = textPos.forward(tokEmbed.forward(ids), textLayout_);
+  Mat<T> t =
+      textPos.forward(tokEmbed.forward(ids) + numEmbed.forward(numberColumns(ids)), textLayout_);
   for (auto& b : textBlocks) t = b.forward(t, textLayout_);
   const Mat<T> text = textNorm.forward(t);
 
@@ -231,7 +262,9 @@ Mat<T> SlowSystem<T>::backward(const Mat<T>& dvl) {
         dcontext.middleCols(contextLayout_.begin(f), contextLayout_.length(f));
   Mat<T> dt = textNorm.backward(dtext);
   for (std::size_t b = textBlocks.size(); b-- > 0;) dt = textBlocks[b].backward(dt);
-  tokEmbed.backward(textPos.backward(dt));
+  const Mat<T> dembed = textPos.backward(dt);
+  tokEmbed.backward(dembed);
+  numEmbed.backward(dembed);
   return dimages;
 }
 
@@ -242,7 +275,8 @@ TextCache<T> SlowSystem<T>::encodeText(const std::vector<int>& ids) const {
   Mat<T> x(config_.dim, L);
   for (int j = 0; j < L; ++j)
     x.col(j) =
-        (tokEmbed.weight.value.row(ids[std::size_t(j)]) + textPos.weight.value.row(j)).transpose();
+        (tokEmbed.weight.value.row(ids[std::size_t(j)]) + textPos.weight.value.row(j)).transpose() +
+        numEmbed.weight.value * tokenFeatures_.col(ids[std::size_t(j)]);
   for (const auto& b : textBlocks) {
     selfAttend(b.attn, applyNorm(b.norm1, x), L, x);
     x += applyMlp(b.mlp, applyNorm(b.norm2, x));
@@ -294,6 +328,7 @@ Mat<T> SlowSystem<T>::encodeFrame(const TextCache<T>& text, const RgbView& frame
 template <typename T>
 void SlowSystem<T>::addParams(const std::string& prefix, nn::ParamList<T>& out) {
   tokEmbed.addParams(nn::joinName(prefix, "tok_embed"), out);
+  numEmbed.addParams(nn::joinName(prefix, "num_embed"), out);
   textPos.addParams(nn::joinName(prefix, "text_pos"), out);
   for (std::size_t b = 0; b < textBlocks.size(); ++b)
     textBlocks[b].addParams(nn::joinName(prefix, "text_blocks." + std::to_string(b)), out);
@@ -306,6 +341,8 @@ void SlowSystem<T>::addParams(const std::string& prefix, nn::ParamList<T>& out) 
   outNorm.addParams(nn::joinName(prefix, "out_norm"), out);
 }
 
+template nn::Vec<float> numberFeatures<float>(double);
+template nn::Vec<double> numberFeatures<double>(double);
 template nn::Vec<float> imageColumn<float>(const RgbView&, int);
 template nn::Vec<double> imageColumn<double>(const RgbView&, int);
 template class FusionBlock<float>;

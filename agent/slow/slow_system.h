@@ -38,6 +38,12 @@ struct RgbView {
 template <typename T>
 nn::Vec<T> imageColumn(const RgbView& frame, int size);
 
+// A number's features: 1, v / 100, and sin, cos of 2 pi v / lambda for lambda = 20, 50, 200
+// (the instructions' distances are 5-150 m in steps of 5, altitudes 10-40 m).
+inline constexpr int kNumberFeatures = 8;
+template <typename T>
+nn::Vec<T> numberFeatures(double value);
+
 // What encodeText computes once per episode for encodeFrame.
 template <typename T>
 struct TextCache {
@@ -92,6 +98,12 @@ class SlowSystem {
   const Config& config() const { return config_; }
   int vocabSize() const { return vocabSize_; }
 
+  // The values of the vocabulary's number tokens (Tokenizer::tokenValues: one per id, NaN for a
+  // word). A number's embedding is its token's plus num_embed of numberFeatures(value), so
+  // that "20" and "25 metres" start out near each other and a number the training split never
+  // had still reads as a size. Without values (the default) no token is a number.
+  void setTokenValues(const std::vector<double>& values);
+
   nn::TokenEmbedding<T> tokEmbed;
   nn::PositionEmbedding<T> textPos, imagePos;
   std::vector<nn::TransformerBlock<T>> textBlocks;
@@ -99,8 +111,11 @@ class SlowSystem {
   nn::PatchEmbedding<T> patchEmbed;
   nn::Parameter<T> queries;  // [M, dim]: row j is query token j
   std::vector<FusionBlock<T>> fusionBlocks;
+  nn::Linear<T> numEmbed;  // [dim, kNumberFeatures], no bias, zeros at init
 
  private:
+  Mat<T> numberColumns(const std::vector<int>& ids) const;
+  Mat<T> tokenFeatures_;  // [kNumberFeatures x vocab]; zero columns for words
   void checkIds(const std::vector<int>& ids) const;
   Config config_;
   int vocabSize_ = 0;

@@ -80,16 +80,29 @@ TrainConfig makeDefault() {
   TrainConfig c;
   c.preset = "default";
   c.episodes = 0;
-  c.stage1.steps = 3000;
-  c.stage1.episodes = 8;
-  c.stage1.samples = 8;
-  c.stage1.lr = 1e-3;
-  c.stage1.warmup = 150;
-  c.stage2.steps = 2000;
-  c.stage2.episodes = 16;
-  c.stage2.samples = 8;
-  c.stage2.lr = 3e-4;
-  c.stage2.warmup = 50;
+  // The compact model: in the 60-minute budget the slow system's language pathway is limited
+  // by samples seen, and this size sees ~8x more than the agent config's defaults (96 x 96
+  // frames, width 128) in the same time; docs/internals/train.md has the measurements.
+  auto& s = c.model.slow;
+  s.dim = 64;
+  s.heads = 4;
+  s.mlp_hidden = 256;
+  s.text_blocks = 1;
+  s.fusion_blocks = 1;
+  s.queries = 8;
+  s.image_size = 48;
+  s.patch = 16;
+  auto& f = c.model.fast;
+  f.dim = 64;
+  f.heads = 4;
+  f.mlp_hidden = 128;
+  f.blocks = 2;
+  f.freq_dim = 64;
+  f.history = 4;
+  c.stage1 = {40000, 16, 8, 2e-3, 500, 1e-5, 1.0};
+  c.stage2 = {10000, 16, 8, 5e-4, 100, 1e-5, 1.0};
+  c.log_every = 50;
+  c.checkpoint_every = 1000;
   return c;
 }
 
@@ -105,8 +118,8 @@ std::optional<TrainConfig> preset(const std::string& name) {
   if (name == "long") {
     TrainConfig c = makeDefault();
     c.preset = "long";
-    c.stage1.steps *= 2.5;
-    c.stage2.steps *= 2.5;
+    c.stage1.steps = c.stage1.steps * 5 / 2;
+    c.stage2.steps = c.stage2.steps * 5 / 2;
     return c;
   }
   if (name == "tiny") {

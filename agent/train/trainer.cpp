@@ -513,6 +513,7 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     for (int i = 0; i < threads; ++i)
       replicas.push_back(std::unique_ptr<Replica>(
           new Replica{model::FsdNet<float>(mc, int(data.vocab.size())), AuxHead(mc.slow.dim)}));
+    for (auto& r : replicas) r->net.slow.setTokenValues(data.vocab.tokenValues());
     const int S = mc.slow.image_size, M = mc.slow.queries;
     const double batchSamples = config.stage1.batchSamples();
     finished = runStage(
