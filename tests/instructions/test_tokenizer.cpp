@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "core/error.h"
 #include "instructions/tokenizer.h"
@@ -88,4 +89,20 @@ TEST_CASE("the vocabulary file round-trips and bad files get one-line errors", "
         "v.json: /tokens/6: expected a token that appears once, got \"a\"");
   CHECK(err(R"({"schema": "fsdvln.vocab/1", "tokens": ["<pad>", "<unk>", "<bos>", "<eos>",)"
             R"( "<num>", 3]})") == "v.json: /tokens/5: expected a non-empty string, got 3");
+}
+
+TEST_CASE("Number tokens have values; words and specials none") {
+  CHECK(Tokenizer::numberValue("30") == 30.0);
+  CHECK(Tokenizer::numberValue("2.5") == 2.5);
+  CHECK(Tokenizer::numberValue("1,000") == 1000.0);
+  CHECK_FALSE(Tokenizer::numberValue("metres"));
+  CHECK_FALSE(Tokenizer::numberValue("<num>"));
+  CHECK_FALSE(Tokenizer::numberValue("3rd"));
+  const Tokenizer t = Tokenizer::build({"climb to 20 metres then fly 35 metres"});
+  const std::vector<double> v = t.tokenValues();
+  REQUIRE(v.size() == t.size());
+  CHECK(v[std::size_t(t.id("20"))] == 20.0);
+  CHECK(v[std::size_t(t.id("35"))] == 35.0);
+  CHECK(std::isnan(v[std::size_t(t.id("metres"))]));
+  CHECK(std::isnan(v[std::size_t(Tokenizer::kNum)]));
 }

@@ -2,6 +2,7 @@
 // from the slow system into the fast system's cross-attention, so every parameter of both
 // systems gets its gradient through one loss.
 #include <catch2/catch.hpp>
+#include <limits>
 
 #include "../nn/grad_check.h"
 #include "agent/model/fsd_net.h"
@@ -17,6 +18,9 @@ using fsd::nn::test::randomMat;
 TEST_CASE("Whole agent gradients: slow system -> VL_sf -> fast system", "[model][grad]") {
   const Config c = test::tinyConfig();
   FsdNet<double> net(c, 9);
+  // Ids 5 and 6 are numbers, so that num_embed is reached too.
+  const double n = std::numeric_limits<double>::quiet_NaN();
+  net.slow.setTokenValues({n, n, n, n, n, 20, 135, n, n});
   Rng rng(51);
   net.init(rng, /*zeroModulation=*/false);
   const auto params = net.params();

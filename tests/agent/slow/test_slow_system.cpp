@@ -1,6 +1,7 @@
 // The slow system's inference path (text once, frames after) against its training path, its
 // inputs, and its sizes.
 #include <catch2/catch.hpp>
+#include <limits>
 
 #include "agent/nn/param.h"
 #include "core/error.h"
@@ -42,9 +43,13 @@ TEST_CASE("encodeText + encodeFrame equal the training forward pass", "[slow]") 
     fsd::nn::ParamList<float> params;
     slow.addParams("slow", params);
     for (auto& p : params)
-      if (p.name.find("norm") != std::string::npos)
+      if (p.name.find("norm") != std::string::npos || p.name.find("num_embed") != std::string::npos)
         for (Eigen::Index i = 0; i < p.param->value.size(); ++i)
           p.param->value.data()[i] += float(0.3 * rng.uniform(-1, 1));
+    // Every third id a number, so that their value features take both paths too.
+    std::vector<double> values(vocab, std::numeric_limits<double>::quiet_NaN());
+    for (int id = 5; id < vocab; id += 3) values[std::size_t(id)] = 5.0 * id;
+    slow.setTokenValues(values);
     const std::vector<int> ids = test::randomIds(4, std::min(c.max_text_tokens, 30), vocab);
     const TextCache<float> text = slow.encodeText(ids);
     REQUIRE(text.tokens() == int(ids.size()));
