@@ -244,3 +244,37 @@ TEST_CASE("training configs: presets, round trip and one-line errors") {
       train::parseTrainConfig(head + R"("stage1": {"lr": 0.1, "min_lr": 0.5}})", "c.json"),
       Catch::Contains("/stage1/min_lr: expected at most lr"));
 }
+
+TEST_CASE("stage 2 through LoRA adapters trains only them and merges them into the model [gl]") {
+  train::TrainConfig config = *train::preset("tiny");
+  config.episodes = 0;
+  config.stage1.steps = 6;
+  config.stage2.steps = 6;
+  config.stage2_lora = true;
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  fsd::test::TempDir dir("lora");
+  train::TrainOptions o;
+  o.run_dir = dir / "run";
+  train::TrainResult r = train::trainModel(data, config, o);
+  REQUIRE(r.finished);
+  // Merged: the file has the base names only, and loads as any model.
+  auto back = fsd::agent::model::FsdModel::load(dir / "run/model.safetensors");
+  for (const auto& p : back.net.params()) CHECK(p.name.find("lora") == std::string::npos);
+  CHECK(back.parameterCount() == r.model.parameterCount());
+  // Stage 2 moved the DiT's attention (through the adapters) and nothing of the slow system.
+  o.run_dir = dir / "stage1";
+  config.stage2.steps = 0;
+  train::TrainResult s1 = train::trainModel(data, config, o);
+  auto a = r.model.net.params(), b = s1.model.net.params();
+  REQUIRE(a.size() == b.size());
+  bool attnMoved = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const bool same = a[i].param->value == b[i].param->value;
+    if (a[i].name.rfind("slow.", 0) == 0 || a[i].name.find("mlp") != std::string::npos) {
+      INFO(a[i].name);
+      CHECK(same);
+    }
+    if (a[i].name.find("fast.dit.blocks.0.attn.q.weight") != std::string::npos) attnMoved = !same;
+  }
+  CHECK(attnMoved);
+}
