@@ -1,5 +1,7 @@
 #include "agent/train/trainer.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -369,6 +371,24 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     ck.normalization = fitNormalization(*stats, source);
   }
   m.normalization = ck.normalization;
+  worlds::CameraConfig camera;
+  camera.width = camera.height = config.model.slow.image_size;
+  const bool needFrames =
+      (ck.stage == 1 && config.stage1.steps > 0) || (ck.stage <= 2 && config.stage2.steps > 0);
+  if (needFrames) {
+    // The frames live in memory (frames.h): refuse a run that cannot hold them rather than be
+    // killed by the kernel an hour in.
+    long long waypoints = 0;
+    for (int e : episodeSet) waypoints += data.episodes[std::size_t(e)].length();
+    const double need = double(waypoints) * 3.0 * camera.width * camera.height;
+    const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+    if (have > 0 && need > 0.8 * have)
+      throw Error("train config: /episodes: the frames of " + std::to_string(waypoints) +
+                  " waypoints at " + std::to_string(camera.width) + " x " +
+                  std::to_string(camera.height) + " need " + fixed(need / 1e9, 1) +
+                  " GB, more than 80 % of this machine's " + fixed(have / 1e9, 1) +
+                  " GB; train on fewer episodes");
+  }
   if (!options.resume) {
     fs::create_directories(run);
     writeFileAtomic(configFile, configText);
@@ -388,9 +408,6 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   LossLog log(join(run, "loss.csv"), options.resume, ck.stage, globalStep);
   double lastLoss = 0;
 
-  worlds::CameraConfig camera;
-  camera.width = camera.height = mc.slow.image_size;
-  const bool needFrames = (ck.stage == 1 && steps1 > 0) || steps2 > 0;
   FrameStore frames;
   if (needFrames) {
     frames = FrameStore::render(data, episodeSet, camera, threads, [&](long long d, long long t) {
