@@ -65,7 +65,7 @@ void setupTrain(CLI::App& app) {
   cmd->add_option("--out", args->out, "run folder to create (loss.csv, checkpoint, model)")
       ->required();
   cmd->add_option("--model", args->model, "the trainable policy")
-      ->check(fsd::tools::oneOf({"fsd"}))
+      ->check(fsd::tools::oneOf(fsd::agent::train::trainerNames()))
       ->capture_default_str();
   auto* p = cmd->add_option("--preset", args->preset, "tiny, default or long")
                 ->check(fsd::tools::oneOf(fsd::agent::train::presetNames()))
@@ -95,7 +95,7 @@ void setupTrain(CLI::App& app) {
     o.stop_after = args->stop_after;
     if (!args->quiet) o.progress = [&bar](const train::TrainStatus& s) { bar(s); };
     const auto start = std::chrono::steady_clock::now();
-    const train::TrainResult r = train::trainModel(data, config, o);
+    const train::TrainResult r = train::requireTrainer(args->model)(data, config, o);
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!args->quiet) bar = TrainProgress();

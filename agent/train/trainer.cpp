@@ -684,4 +684,37 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   return result;
 }
 
+namespace {
+std::map<std::string, TrainerFn>& trainers() {
+  static std::map<std::string, TrainerFn> t;
+  return t;
+}
+}  // namespace
+
+bool registerTrainer(const std::string& name, TrainerFn trainer) {
+  if (!trainers().emplace(name, std::move(trainer)).second)
+    throw Error("trainer '" + name + "' registered twice");
+  return true;
+}
+
+const TrainerFn& requireTrainer(const std::string& name) {
+  const auto it = trainers().find(name);
+  if (it == trainers().end()) {
+    std::string names;
+    for (const auto& n : trainerNames()) names += (names.empty() ? "" : ", ") + n;
+    throw Error("no trainable policy '" + name + "' (registered: " + names + ")");
+  }
+  return it->second;
+}
+
+std::vector<std::string> trainerNames() {
+  std::vector<std::string> out;
+  for (const auto& [name, fn] : trainers()) out.push_back(name);
+  return out;
+}
+
+namespace {
+const bool kFsdTrainer = registerTrainer("fsd", trainModel);
+}  // namespace
+
 }  // namespace fsd::agent::train

@@ -16,6 +16,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "agent/model/fsd_model.h"
 #include "agent/train/samples.h"
@@ -53,5 +54,15 @@ struct TrainResult {
 // run needs the folder's train_config.json, which must equal `config`. Errors are fsd::Error.
 TrainResult trainModel(const TrainData& data, const TrainConfig& config,
                        const TrainOptions& options);
+
+// Trainable policies by name, as the runtime registers policies: `fsdvln train --model NAME`
+// runs the one registered under NAME ("fsd": trainModel). A second registration of a name
+// throws fsd::Error; registerTrainer returns true for a static initialiser.
+using TrainerFn =
+    std::function<TrainResult(const TrainData&, const TrainConfig&, const TrainOptions&)>;
+bool registerTrainer(const std::string& name, TrainerFn trainer);
+// The trainer called `name`; throws fsd::Error listing the registered ones for another name.
+const TrainerFn& requireTrainer(const std::string& name);
+std::vector<std::string> trainerNames();  // sorted
 
 }  // namespace fsd::agent::train

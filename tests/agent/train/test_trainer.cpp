@@ -278,3 +278,11 @@ TEST_CASE("stage 2 through LoRA adapters trains only them and merges them into t
   }
   CHECK(attnMoved);
 }
+
+TEST_CASE("trainable policies by name") {
+  CHECK(train::trainerNames() == std::vector<std::string>{"fsd"});
+  CHECK_NOTHROW(train::requireTrainer("fsd"));
+  CHECK_THROWS_WITH(train::requireTrainer("cma"), "no trainable policy 'cma' (registered: fsd)");
+  CHECK_THROWS_WITH(train::registerTrainer("fsd", train::trainModel),
+                    "trainer 'fsd' registered twice");
+}
