@@ -91,7 +91,7 @@ TEST_CASE("the vocabulary file round-trips and bad files get one-line errors", "
             R"( "<num>", 3]})") == "v.json: /tokens/5: expected a non-empty string, got 3");
 }
 
-TEST_CASE("Number tokens have values; words and specials none") {
+TEST_CASE("Number tokens have values, words and specials none") {
   CHECK(Tokenizer::numberValue("30") == 30.0);
   CHECK(Tokenizer::numberValue("2.5") == 2.5);
   CHECK(Tokenizer::numberValue("1,000") == 1000.0);

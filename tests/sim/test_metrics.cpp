@@ -168,7 +168,7 @@ TEST_CASE("the metrics value and the metrics line are the same object", "[sim][m
   CHECK(metricsToJson(m)["spl"].is_null());
 }
 
-TEST_CASE("metrics read back as the file states them; a bad field is named", "[sim][metrics]") {
+TEST_CASE("metrics read back as the file states them, and a bad field is named", "[sim][metrics]") {
   for (MetricConvention c : {MetricConvention::Textbook, MetricConvention::OpenFly}) {
     const auto m = computeMetrics(flight(EndReason::Collision, true), input(), c);
     const fsd::json::Json j = metricsToJson(m);
