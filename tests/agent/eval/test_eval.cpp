@@ -254,7 +254,8 @@ TEST_CASE("an interrupted run continues where it stopped and ends with the same 
   CHECK_FALSE(fs::exists(journal));
 }
 
-TEST_CASE("an unfinished run with other arguments is refused, and --force starts it over", "[eval]") {
+TEST_CASE("an unfinished run with other arguments is refused, and --force starts it over",
+          "[eval]") {
   TempDir dir("eval-args");
   EvalConfig c = oracleConfig(dir / "out");
   c.after_journaled = [](long long index) {
