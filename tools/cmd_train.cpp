@@ -1,52 +1,42 @@
 // `fsdvln train`: train a policy on a data set's train split (agent/train).
 #include <CLI/CLI.hpp>
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
+#include <memory>
 
 #include "agent/train/trainer.h"
 #include "core/text.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
+#include "tools/progress.h"
 
 namespace {
 
-// "\rstage 1 [######......] 1200/3000  loss 0.4123  310 samples/s  ETA 12m33s" on stderr.
+// One progress bar per phase (tools/progress.h): frames, stage 1, vlsf (episodes), stage 2,
+// the stages' with the latest loss and the training throughput as the note.
 class TrainProgress {
  public:
   void operator()(const fsd::agent::train::TrainStatus& s) {
-    const auto now = std::chrono::steady_clock::now();
-    if (s.phase != phase_) {
-      if (!phase_.empty()) std::fprintf(stderr, "\n");
+    if (!bar_ || s.phase != phase_) {
       phase_ = s.phase;
-      start_ = now;
-      startDone_ = s.done;
+      // A resumed stage starts part-way: the rate counts this run's steps only.
+      first_ = s.done;
+      const bool stage = phase_.rfind("stage", 0) == 0;
+      bar_ = std::make_unique<fsd::tools::ProgressBar>(phase_, stage                ? "steps"
+                                                               : phase_ == "frames" ? "frames"
+                                                                                    : "ep");
     }
-    const double secs = std::chrono::duration<double>(now - start_).count();
-    const double rate = secs > 0 ? double(s.done - startDone_) / secs : 0;
-    const long long eta = rate > 0 ? (long long)(double(s.total - s.done) / rate) : 0;
-    const double frac = s.total > 0 ? double(s.done) / double(s.total) : 1;
-    const int filled = int(frac * 20);
-    std::string extra;
-    if (s.phase.rfind("stage", 0) == 0)
-      extra =
-          "  loss " + fsd::fixed(s.loss, 4) + "  " + fsd::fixed(s.samples_per_s, 0) + " samples/s";
-    else
-      extra = "  " + fsd::fixed(rate, 0) + " frames/s";
-    std::fprintf(stderr, "\r%-8s [%s%s] %lld/%lld%s  ETA %lldm%02llds ", s.phase.c_str(),
-                 std::string(std::size_t(filled), '#').c_str(),
-                 std::string(std::size_t(20 - filled), '.').c_str(), s.done, s.total, extra.c_str(),
-                 eta / 60, eta % 60);
-    std::fflush(stderr);
-  }
-  ~TrainProgress() {
-    if (!phase_.empty()) std::fprintf(stderr, "\n");
+    const std::string note = s.phase.rfind("stage", 0) == 0
+                                 ? "loss " + fsd::fixed(s.loss, 4) + "  " +
+                                       fsd::fixed(s.samples_per_s, 0) + " samples/s "
+                                 : "";
+    bar_->update(s.done, s.total, first_, note);
   }
 
  private:
   std::string phase_;
-  std::chrono::steady_clock::time_point start_;
-  long long startDone_ = 0;
+  long long first_ = 0;
+  std::unique_ptr<fsd::tools::ProgressBar> bar_;
 };
 
 void setupTrain(CLI::App& app) {
@@ -98,7 +88,6 @@ void setupTrain(CLI::App& app) {
     const train::TrainResult r = train::requireTrainer(args->model)(data, config, o);
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!args->quiet) bar = TrainProgress();
     const std::string where = std::filesystem::path(args->out) / "model.safetensors";
     fsd::tools::printLine(
         r.finished ? where + ": " + std::to_string(r.steps) + " steps, final loss " +

@@ -1,11 +1,10 @@
 #include "agent/train/accuracy.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
-#include <thread>
+#include <optional>
 
+#include "core/parallel.h"
 #include "core/random.h"
 
 namespace fsd::agent::train {
@@ -60,22 +59,15 @@ Accuracy teacherForcedAccuracy(const model::FsdModel& model, const TrainData& da
   const std::vector<std::uint8_t> grey(std::size_t(3 * S * S), 128);
   const slow::RgbView blank{grey.data(), S, S, 3L * S};
   std::vector<EpisodeTally> tallies(episodes.size());
-  std::atomic<std::size_t> next{0};
-  std::vector<std::exception_ptr> errors(std::size_t(std::max(1, o.threads)));
-  auto work = [&](std::size_t w) {
-    try {
-      fast::FastInference fast = model.fastInference(o.sample_steps);
-      for (std::size_t i; (i = next++) < episodes.size();)
-        tallies[i] = tally(model, data, episodes[i], o, fast, blank);
-    } catch (...) {
-      errors[w] = std::current_exception();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (std::size_t w = 0; w < errors.size(); ++w) pool.emplace_back(work, w);
-  for (auto& t : pool) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  // One inference path per worker: FastInference holds per-call buffers.
+  std::vector<std::optional<fast::FastInference>> fast(std::size_t(std::max(1, o.threads)));
+  ParallelOptions po;
+  po.threads = o.threads;
+  parallelEpisodes(static_cast<long long>(episodes.size()), po, [&](int w, long long i) {
+    auto& f = fast[std::size_t(w)];
+    if (!f) f.emplace(model.fastInference(o.sample_steps));
+    tallies[std::size_t(i)] = tally(model, data, episodes[std::size_t(i)], o, *f, blank);
+  });
   Accuracy a;
   a.agreement = 0;
   for (std::size_t i = 0; i < episodes.size(); ++i) {

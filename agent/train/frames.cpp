@@ -1,13 +1,10 @@
 #include "agent/train/frames.h"
 
 #include <atomic>
-#include <chrono>
-#include <exception>
 #include <memory>
-#include <mutex>
 #include <opencv2/core.hpp>
-#include <thread>
 
+#include "core/parallel.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
 
@@ -27,48 +24,43 @@ FrameStore FrameStore::render(const TrainData& data, const std::vector<int>& epi
   s.pixels_.assign(std::size_t(s.frames_) * frameBytes, 0);
   const worlds::Camera camera(cameraConfig);
 
-  std::atomic<std::size_t> next{0};
-  std::atomic<long long> done{0};
-  std::mutex failMutex;
-  std::exception_ptr failure;
-  std::atomic<bool> failed{false};
-  auto work = [&] {
-    try {
-      auto context = render::GlContext::create();
-      std::vector<std::unique_ptr<render::SceneRenderer>> renderers(data.worlds.size());
-      cv::Mat rgb;
-      for (std::size_t i; !failed && (i = next++) < episodes.size();) {
-        const int e = episodes[i];
-        const EpisodeSamples& ep = data.episodes[std::size_t(e)];
-        auto& r = renderers[std::size_t(ep.world)];
-        if (!r) r = std::make_unique<render::SceneRenderer>(data.worlds[std::size_t(ep.world)]);
-        std::uint8_t* out = s.pixels_.data() + s.offset_[std::size_t(e)];
-        for (int t = 0; t < ep.length(); ++t) {
-          r->render(camera, ep.poses[std::size_t(t)], rgb);
-          // Rows may be padded: copy row by row into the dense store.
-          for (int y = 0; y < s.size_; ++y)
-            std::copy_n(rgb.ptr<std::uint8_t>(y), 3 * s.size_,
-                        out + (std::size_t(t) * std::size_t(s.size_) + std::size_t(y)) * 3 *
-                                  std::size_t(s.size_));
-        }
-        done += ep.length();
-      }
-      // GL objects go before the context that made them.
-      renderers.clear();
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failMutex);
-      if (!failure) failure = std::current_exception();
-      failed = true;
-    }
+  // Per worker: its GL context and a renderer per world, made on first use on that thread and
+  // released there (worker_done), renderers before the context that made them.
+  struct WorkerGl {
+    std::unique_ptr<render::GlContext> context;
+    std::vector<std::unique_ptr<render::SceneRenderer>> renderers;
+    cv::Mat rgb;
   };
-  std::vector<std::thread> pool;
-  for (int i = 0; i < std::max(1, threads); ++i) pool.emplace_back(work);
-  while (progress && done < s.frames_ && !failed) {
-    progress(done, s.frames_);
-    std::this_thread::sleep_for(std::chrono::milliseconds(250));
-  }
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  std::vector<WorkerGl> gl(std::size_t(std::max(1, threads)));
+  std::atomic<long long> done{0};
+  ParallelOptions po;
+  po.threads = threads;
+  if (progress) po.progress = [&](long long, long long) { progress(done, s.frames_); };
+  po.worker_done = [&](int w) {
+    gl[std::size_t(w)].renderers.clear();
+    gl[std::size_t(w)].context.reset();
+  };
+  parallelEpisodes(static_cast<long long>(episodes.size()), po, [&](int w, long long i) {
+    WorkerGl& g = gl[std::size_t(w)];
+    if (!g.context) {
+      g.context = render::GlContext::create();
+      g.renderers.resize(data.worlds.size());
+    }
+    const int e = episodes[std::size_t(i)];
+    const EpisodeSamples& ep = data.episodes[std::size_t(e)];
+    auto& r = g.renderers[std::size_t(ep.world)];
+    if (!r) r = std::make_unique<render::SceneRenderer>(data.worlds[std::size_t(ep.world)]);
+    std::uint8_t* out = s.pixels_.data() + s.offset_[std::size_t(e)];
+    for (int t = 0; t < ep.length(); ++t) {
+      r->render(camera, ep.poses[std::size_t(t)], g.rgb);
+      // Rows may be padded: copy row by row into the dense store.
+      for (int y = 0; y < s.size_; ++y)
+        std::copy_n(g.rgb.ptr<std::uint8_t>(y), 3 * s.size_,
+                    out + (std::size_t(t) * std::size_t(s.size_) + std::size_t(y)) * 3 *
+                              std::size_t(s.size_));
+    }
+    done += ep.length();
+  });
   if (progress) progress(s.frames_, s.frames_);
   return s;
 }

@@ -2,7 +2,6 @@
 
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -11,7 +10,6 @@
 #include <map>
 #include <numeric>
 #include <sstream>
-#include <thread>
 
 #include "agent/fast/diffusion.h"
 #include "agent/model/config_json.h"
@@ -23,6 +21,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
+#include "core/parallel.h"
 #include "core/text.h"
 
 namespace fsd::agent::train {
@@ -258,22 +257,13 @@ class LossLog {
 
 // ------------------------------------------------------------------------- workers
 
-// Runs fn(group, worker) for every group, group g on worker g % threads, and waits.
+// Runs fn(group, worker) for every group on the pool (core/parallel.h); `worker` names the
+// replica a group's passes run on, and the results go by group, so the thread count and the
+// order the groups are handed out change nothing.
 void forGroups(int groups, int threads, const std::function<void(int, int)>& fn) {
-  const int T = std::max(1, std::min(threads, groups));
-  std::vector<std::thread> pool;
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(T));
-  for (int w = 0; w < T; ++w)
-    pool.emplace_back([&, w] {
-      try {
-        for (int g = w; g < groups; g += T) fn(g, w);
-      } catch (...) {
-        errors[std::size_t(w)] = std::current_exception();
-      }
-    });
-  for (auto& t : pool) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  ParallelOptions po;
+  po.threads = threads;
+  parallelEpisodes(groups, po, [&](int w, long long g) { fn(int(g), w); });
 }
 
 // Stage 1's auxiliary head: the next action's class (of the 8 primitives) from VL_sf
@@ -594,35 +584,19 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     // forward pass matches to float rounding.
     const int D = mc.slow.dim, M = mc.slow.queries;
     std::vector<Mat<float>> vlsf(data.episodes.size());
-    std::atomic<long long> encoded{0};
-    const long long totalFrames = frames.frames();
-    std::atomic<bool> stopReport{false};
-    std::thread reporter([&] {
-      while (!stopReport) {
-        report({"vlsf", encoded, totalFrames, 0, 0});
-        std::this_thread::sleep_for(std::chrono::milliseconds(250));
-      }
+    ParallelOptions po;
+    po.threads = threads;
+    po.progress = [&](long long done, long long) { report({"vlsf", done, E, 0, 0}); };
+    parallelEpisodes(E, po, [&](int, long long i) {
+      const int e = episodeSet[std::size_t(i)];
+      const EpisodeSamples& ep = data.episodes[std::size_t(e)];
+      const slow::TextCache<float> text = m.net.slow.encodeText(ep.tokens);
+      Mat<float> out(D, M * ep.length());
+      for (int t = 0; t < ep.length(); ++t)
+        out.middleCols(t * M, M) = m.net.slow.encodeFrame(text, frames.frame(e, t));
+      vlsf[std::size_t(e)] = std::move(out);
     });
-    try {
-      forGroups(E, threads, [&](int i, int) {
-        const int e = episodeSet[std::size_t(i)];
-        const EpisodeSamples& ep = data.episodes[std::size_t(e)];
-        const slow::TextCache<float> text = m.net.slow.encodeText(ep.tokens);
-        Mat<float> out(D, M * ep.length());
-        for (int t = 0; t < ep.length(); ++t) {
-          out.middleCols(t * M, M) = m.net.slow.encodeFrame(text, frames.frame(e, t));
-          ++encoded;
-        }
-        vlsf[std::size_t(e)] = std::move(out);
-      });
-    } catch (...) {
-      stopReport = true;
-      reporter.join();
-      throw;
-    }
-    stopReport = true;
-    reporter.join();
-    report({"vlsf", totalFrames, totalFrames, 0, 0});
+    report({"vlsf", E, E, 0, 0});
     frames = FrameStore();  // the frames are no longer needed: free their memory
 
     std::vector<std::unique_ptr<fast::FastSystem<float>>> replicas;
