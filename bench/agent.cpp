@@ -6,18 +6,28 @@
 // agent.fast_cached_ms (the same call with the VL_sf of the previous one). Each figure at the
 // default sizes, then at width 256 with 6 DiT blocks (MLP 1024) beside nn.dit_infer_ms.
 //
+// Then the dual-system runtime on the shipped model: agent.lockstep_decision_ms and
+// agent.async_decision_ms (without and with fresh), the mean per-action decision latency over
+// the first 24 val_unseen episodes (bench/episodes), median and p95 beside it.
+//
 // The model is untrained, with the DiT's adaLN modulation randomised instead of zero so that
 // every block does the work a trained one does; the instruction is a 119-token data set
 // instruction (docs/internals/instructions.md, sample 12); frames are 32 views of a loop through
 // the downtown example city.
 #include <Eigen/Core>
+#include <map>
+#include <memory>
 
 #include "agent/fast/state.h"
 #include "agent/model/fsd_model.h"
+#include "agent/runtime/dual_system.h"
+#include "agent/runtime/environment.h"
 #include "bench/suite.h"
 #include "core/random.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
+#include "sim/episode.h"
+#include "worlds/world_json.h"
 
 namespace fsd::bench {
 namespace {
@@ -166,6 +176,59 @@ void benchModel(const std::string& sizes, const agent::model::Config& config,
   result("agent.fast_cached_ms", cachedMs, cpu, p);
 }
 
+// The dual-system runtime on the shipped model over bench/episodes/val_unseen_24.jsonl (the
+// data set's first 24 val_unseen episodes): per-action decision latency, lockstep beside async.
+void benchRuntime(const BenchOptions& options, std::vector<BenchResult>& out) {
+  const std::string modelFile = repositoryFile("models/fsd-default.safetensors");
+  const std::string episodeFile = repositoryFile("bench/episodes/val_unseen_24.jsonl");
+  auto model =
+      std::make_shared<const agent::model::FsdModel>(agent::model::FsdModel::load(modelFile));
+  std::vector<sim::Episode> episodes = sim::loadEpisodes(episodeFile);
+  if (options.quick) episodes.resize(std::min<std::size_t>(episodes.size(), 3));
+  const auto fly = [&](const agent::DualSystemConfig& c, const char* name) {
+    std::vector<double> perAction;
+    std::map<std::string, std::unique_ptr<agent::Environment>> envs;
+    for (std::size_t i = 0; i < episodes.size(); ++i) {
+      auto& env = envs[episodes[i].world_path];
+      if (!env)
+        env = std::make_unique<agent::Environment>(worlds::loadWorld(episodes[i].world_path));
+      agent::DualSystemConfig ci = c;
+      ci.seed = mixSeed(0, i);
+      const agent::RunResult r =
+          agent::runDualSystem(*env, model, sim::resolveEpisode(episodes[i], {}), ci);
+      for (const agent::StepTiming& t : r.timing) {
+        const sim::StepRecord& rec = r.steps[std::size_t(t.step)];
+        perAction.push_back(c.mode == agent::DualMode::Async ? rec.decision_ms.value_or(0)
+                                                             : t.decision_ms.value_or(0));
+      }
+    }
+    double sum = 0;
+    for (double x : perAction) sum += x;
+    std::vector<double> sorted = perAction;
+    std::sort(sorted.begin(), sorted.end());
+    const double p95 =
+        sorted.empty() ? 0 : sorted[std::min(sorted.size() - 1, std::size_t(0.95 * sorted.size()))];
+    std::vector<BenchParam> params = {param("statistic", "mean per action"),
+                                      param("median", median(perAction)),
+                                      param("p95", p95),
+                                      param("episodes", static_cast<long long>(episodes.size())),
+                                      param("model", "models/fsd-default.safetensors"),
+                                      param("lp_threads", render::llvmpipeThreads())};
+    if (c.mode == agent::DualMode::Async) {
+      params.push_back(param("fresh", c.fresh ? "yes" : "no"));
+      params.push_back(param("time_scale", c.time_scale));
+    }
+    out.push_back({name, perAction.empty() ? 0 : sum / double(perAction.size()), "ms",
+                   int(perAction.size()), params});
+  };
+  agent::DualSystemConfig c;
+  fly(c, "agent.lockstep_decision_ms");
+  c.mode = agent::DualMode::Async;
+  fly(c, "agent.async_decision_ms");
+  c.fresh = true;
+  fly(c, "agent.async_decision_ms");
+}
+
 std::vector<BenchResult> benchAgent(const BenchOptions& options) {
   Eigen::setNbThreads(1);
   std::vector<BenchResult> out;
@@ -181,6 +244,7 @@ std::vector<BenchResult> benchAgent(const BenchOptions& options) {
   wide.fast.blocks = 6;
   wide.fast.mlp_hidden = 1024;
   benchModel("width 256, 6 DiT blocks, MLP 1024", wide, frames, options, out);
+  benchRuntime(options, out);
   return out;
 }
 

@@ -91,6 +91,10 @@ std::string examplesDir() {
 }
 }  // namespace
 
+std::string repositoryFile(const std::string& rel) {
+  return (std::filesystem::path(examplesDir()) / ".." / ".." / rel).lexically_normal().string();
+}
+
 std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
                                            const std::string& suite) {
   namespace fs = std::filesystem;

@@ -69,6 +69,9 @@ struct BenchWorld {
 std::vector<BenchWorld> exampleBenchWorlds(const std::vector<std::string>& files, bool quick,
                                            const std::string& suite);
 
+// A file of the repository (models/..., bench/episodes/...), found beside the examples above.
+std::string repositoryFile(const std::string& rel);
+
 // `fsdvln.bench/1`: {schema, build {native, compiler}, results: [...]}, ending in a newline.
 std::string benchJson(const std::vector<BenchResult>& results);
 // The same figures as an aligned table, then a line naming the build.

@@ -108,6 +108,24 @@ const StepRecord& Simulator::reset(const FilePose& start, std::optional<Goal> go
   return records_.back();
 }
 
+PlannedMove planMove(const SimulatorConfig& config, const Vec3& position, double yaw_deg,
+                     Action action) {
+  const ActionEffect e = actionEffect(action);
+  PlannedMove m{position, yaw_deg, 0};
+  if (action == Action::Stop) return m;
+  if (e.yaw_deg != 0) {
+    m.yaw_deg = worlds::wrapDeg(yaw_deg + e.yaw_deg);
+    m.duration_s = std::abs(e.yaw_deg) / config.yaw_rate_deg;
+    return m;
+  }
+  double c, s;
+  cosSinDeg(yaw_deg, c, s);
+  m.position = position + Vec3{e.forward_m * c, e.forward_m * s, e.up_m};
+  m.duration_s = std::max(std::abs(e.forward_m) / config.horizontal_speed,
+                          std::abs(e.up_m) / config.vertical_speed);
+  return m;
+}
+
 void Simulator::addHoverTime(double seconds) {
   if (seconds > 0) sim_time_ += seconds;
 }
@@ -123,25 +141,21 @@ const StepRecord& Simulator::step(Action action) {
   std::optional<Contact> contact;
   EndReason reason = EndReason::None;
 
+  const PlannedMove plan = planMove(config_, position_, yaw_deg_, action);
   if (action == Action::Stop) {
     reason = EndReason::Stop;
   } else if (e.yaw_deg != 0) {
-    yaw_deg_ = worlds::wrapDeg(yaw_deg_ + e.yaw_deg);
-    sim_time_ += std::abs(e.yaw_deg) / config_.yaw_rate_deg;
+    yaw_deg_ = plan.yaw_deg;
+    sim_time_ += plan.duration_s;
   } else {
-    double c, s;
-    cosSinDeg(yaw_deg_, c, s);
-    const Vec3 target = position_ + Vec3{e.forward_m * c, e.forward_m * s, e.up_m};
-    const double duration = std::max(std::abs(e.forward_m) / config_.horizontal_speed,
-                                     std::abs(e.up_m) / config_.vertical_speed);
-    const MoveCheck check = collision_.checkMove(position_, target);
+    const MoveCheck check = collision_.checkMove(position_, plan.position);
     if (check.free) {
-      position_ = target;
-      sim_time_ += duration;
+      position_ = plan.position;
+      sim_time_ += plan.duration_s;
       if (!inBounds(position_)) reason = EndReason::OutOfBounds;
     } else {
       position_ = check.reached;
-      sim_time_ += duration * check.fraction;
+      sim_time_ += plan.duration_s * check.fraction;
       contact = check.contact;
       reason = EndReason::Collision;
     }

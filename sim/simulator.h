@@ -37,6 +37,17 @@ struct SimulatorConfig {
 // no multirotor flies). The camera has the camera's rules (worlds::Camera).
 std::optional<RangeProblem> findProblem(const SimulatorConfig& config);
 
+// Where an action takes the UAV when nothing is in the way, and how long it flies: the motion
+// Simulator::step executes, for those who must know it in advance (the dual-system runtime's
+// fast system decides the next action while the UAV is still flying there).
+struct PlannedMove {
+  worlds::Vec3 position;
+  double yaw_deg = 0;     // wrapped to (-180, 180]
+  double duration_s = 0;  // 0 for stop
+};
+PlannedMove planMove(const SimulatorConfig& config, const worlds::Vec3& position, double yaw_deg,
+                     Action action);
+
 class Simulator {
  public:
   using Config = SimulatorConfig;

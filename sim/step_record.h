@@ -1,5 +1,6 @@
 // The step record of DESIGN.md: one per waypoint, step 0 being the start (action null). The
-// simulator fills everything but decision_ms and vlsf_version, which a policy runner sets.
+// simulator fills everything but decision_ms and vlsf_version, which a policy runner sets, and
+// vlsf_age_steps and hover_s, which only the dual-system runtime sets.
 #pragma once
 
 #include <optional>
@@ -36,6 +37,11 @@ struct StepRecord {
   EndReason reason = EndReason::None;
   std::optional<double> decision_ms;
   std::optional<long long> vlsf_version;
+  // The dual-system runtime's (written only when set): the steps between the frame of the
+  // VL_sf behind this record's action and the waypoint where the action was taken, and the
+  // seconds the UAV hovered there waiting for it (in sim_time_s already).
+  std::optional<long long> vlsf_age_steps;
+  std::optional<double> hover_s;
 };
 
 // One compact JSON object, fields in the order of DESIGN.md; lengths rounded to the micrometre

@@ -60,6 +60,9 @@ json::Json stepRecordToJson(const StepRecord& r) {
   j["decision_ms"] =
       r.decision_ms ? json::Json(roundForFile(*r.decision_ms, 1e-3)) : json::Json(nullptr);
   j["vlsf_version"] = r.vlsf_version ? json::Json(*r.vlsf_version) : json::Json(nullptr);
+  // Added fields (docs/formats.md): only the dual-system runtime's records carry them.
+  if (r.vlsf_age_steps) j["vlsf_age_steps"] = *r.vlsf_age_steps;
+  if (r.hover_s) j["hover_s"] = roundForFile(*r.hover_s);
   return j;
 }
 

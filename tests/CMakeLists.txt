@@ -32,6 +32,16 @@ fsd_add_module_tests(NAME bench DIR ${CMAKE_CURRENT_SOURCE_DIR}/bench
 fsd_add_module_tests(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools NEEDS_BINARY
   LIBS worlds nlohmann_json::nlohmann_json opencv_imgcodecs)
 
+# The runtime's threading tests under ThreadSanitizer, in a build of their own (scripts/tsan.sh):
+# label tsan, so that `ctest -LE tsan` skips the extra build where time is short.
+if(FSDVLN_TSAN_TEST AND NOT FSDVLN_SANITIZE)
+  add_test(NAME "tsan: the runtime's threading tests under ThreadSanitizer"
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/tsan.sh)
+  set_tests_properties("tsan: the runtime's threading tests under ThreadSanitizer" PROPERTIES
+    LABELS tsan TIMEOUT 3000
+    ENVIRONMENT "FSDVLN_TSAN_DIR=${PROJECT_BINARY_DIR}/../build-tsan")
+endif()
+
 # The format check (.clang-format, 100 columns) runs with the tests, so CI enforces it.
 find_program(FSDVLN_CLANG_FORMAT clang-format)
 if(FSDVLN_CLANG_FORMAT)

@@ -9,6 +9,7 @@
 #include "agent/runtime/policy.h"
 #include "core/text.h"
 #include "tools/command.h"
+#include "tools/dual_flags.h"
 #include "tools/parse_args.h"
 #include "tools/progress.h"
 
@@ -20,6 +21,7 @@ void setupEval(CLI::App& parent) {
     std::string metrics = "textbook";
     std::optional<long long> limit;
     bool quiet = false;
+    fsd::tools::DualFlags dual;
   };
   auto args = std::make_shared<Args>();
   fsd::agent::eval::EvalConfig& c = args->config;
@@ -53,8 +55,10 @@ void setupEval(CLI::App& parent) {
   cmd->add_flag("--force", c.force,
                 "replace an earlier evaluation in --out, and start an unfinished one over");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  fsd::tools::addDualFlags(cmd, args->dual, "lockstep");
   cmd->callback([args] {
     fsd::agent::eval::EvalConfig config = args->config;
+    config.dual = fsd::tools::dualConfig(args->dual);
     config.limit = args->limit;
     config.convention = fsd::tools::asFlagError(
         "--metrics", [&] { return fsd::sim::requireConvention(args->metrics); });

@@ -8,6 +8,7 @@
 #include "agent/runtime/play.h"
 #include "core/error.h"
 #include "tools/command.h"
+#include "tools/dual_flags.h"
 #include "tools/parse_args.h"
 
 namespace {
@@ -17,6 +18,7 @@ void setupPlay(CLI::App& parent) {
     std::string scenario, out, metrics = "textbook";
     bool video = false, force = false, quiet = false;
     std::optional<std::uint64_t> seed;
+    fsd::tools::DualFlags dual;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = parent.add_subcommand(
@@ -34,8 +36,14 @@ void setupPlay(CLI::App& parent) {
                   "a policy's sampling seed (default: the scenario's, else 0)");
   cmd->add_flag("--force", args->force, "replace an existing --out folder");
   cmd->add_flag("--quiet", args->quiet, "no progress line");
+  fsd::tools::addDualFlags(cmd, args->dual, "none: the synchronous policy runner");
   cmd->callback([args] {
     fsd::agent::PlayOptions options;
+    options.dual = fsd::tools::dualConfig(args->dual);
+    if (options.dual) options.dual->events = true;
+    // Ctrl-C stops the flight between waypoints: threads joined, no dump left behind.
+    fsd::tools::InterruptGuard interrupt;
+    options.cancel = &fsd::tools::InterruptGuard::flag();
     options.out_dir = args->out;
     options.video = args->video;
     options.force = args->force;

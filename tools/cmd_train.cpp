@@ -41,7 +41,7 @@ class TrainProgress {
 
 void setupTrain(CLI::App& app) {
   struct Args {
-    std::string data, out, preset = "default", config, model = "fsd";
+    std::string data, out, preset = "default", config, model = "fsd", init;
     bool resume = false, quiet = false;
     int threads = 2, stop_after = 0;
   };
@@ -62,6 +62,9 @@ void setupTrain(CLI::App& app) {
                 ->capture_default_str();
   cmd->add_option("--config", args->config, "training config file (fsdvln.train_config/1)")
       ->excludes(p);
+  cmd->add_option("--init", args->init,
+                  "start from this model file (its weights, sizes and normalisation) instead of "
+                  "a fresh initialisation: a fine-tune");
   cmd->add_flag("--resume", args->resume, "continue the run in --out from its checkpoint");
   cmd->add_option("--threads", args->threads, "worker threads (frames and gradients)")
       ->check(fsd::tools::integerFrom(1, 256))
@@ -72,8 +75,9 @@ void setupTrain(CLI::App& app) {
   cmd->add_flag("--quiet", args->quiet, "no progress line");
   cmd->callback([args] {
     namespace train = fsd::agent::train;
-    const train::TrainConfig config =
+    train::TrainConfig config =
         args->config.empty() ? *train::preset(args->preset) : train::loadTrainConfig(args->config);
+    if (!args->init.empty()) config = train::withInit(std::move(config), args->init);
     const train::TrainData data =
         train::loadTrainData(args->data, config.episodes, config.model.slow.max_text_tokens);
     TrainProgress bar;

@@ -35,6 +35,7 @@ const std::map<std::string, std::string>& groupHelp() {
       {"model", "make and inspect agent models (both systems in one file)"},
       {"bench", "speed figures, medians over repeats (--json for fsdvln.bench/1)"},
       {"figure", "the paper's figures from runs (training loss curves)"},
+      {"table", "the paper's result tables, Markdown and CSV (latency: Tables 2 and 3)"},
   };
   return help;
 }

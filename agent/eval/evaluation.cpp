@@ -276,6 +276,16 @@ EvalReport evaluate(const EvalConfig& config,
     return o;
   };
   makePolicy(config.policy, optionsFor(0));
+  // fsd flies through the dual-system runtime (lockstep unless told otherwise).
+  const bool dual = config.policy == "fsd";
+  DualSystemConfig dualConfig = config.dual.value_or(DualSystemConfig{});
+  if (!dual && config.dual && config.dual->mode != DualMode::Lockstep)
+    throw Error("mode: " + std::string(toString(config.dual->mode)) +
+                " is the dual-system runtime's, for policy fsd; policy '" + config.policy +
+                "' flies synchronously");
+  dualConfig.sample_steps = config.sample_steps;
+  dualConfig.blank_frames = config.blank_frames;
+  checkDualSystemConfig(dualConfig);
 
   // Every world once, read here so that a missing one fails before any work; each worker
   // copies the ones it meets into environments of its own.
@@ -302,6 +312,20 @@ EvalReport evaluate(const EvalConfig& config,
   header["blank_frames"] = config.blank_frames;
   header["sample_steps"] = config.sample_steps;
   header["convention"] = sim::toString(config.convention);
+  const auto modeJson = [&] {
+    Json m = Json::object();
+    m["name"] = toString(dualConfig.mode);
+    if (dualConfig.mode != DualMode::Lockstep) m["fresh"] = dualConfig.fresh;
+    if (dualConfig.mode == DualMode::Virtual) {
+      m["slow_ms"] = dualConfig.slow_ms;
+      m["fast_pass_ms"] = dualConfig.fast_pass_ms;
+    }
+    if (dualConfig.mode == DualMode::Async) m["time_scale"] = dualConfig.time_scale;
+    return m;
+  };
+  // Only the dual-system runtime's runs have a mode (the files of other policies keep their
+  // bytes).
+  if (dual) header["mode"] = modeJson();
 
   StagingFolder folder(config.out, evaluationKind(), config.force);
   Journal journal(journalPath(config.out), config.out, header, config.force, count);
@@ -356,13 +380,21 @@ EvalReport evaluate(const EvalConfig& config,
     if (!env) {
       env = std::make_unique<Environment>(worldFiles.at(episode.world_path), config.environment);
     }
-    std::unique_ptr<Policy> policy = makePolicy(config.policy, optionsFor(index));
-    if (config.blank_frames) {
-      policy = std::make_unique<BlankFramesPolicy>(std::move(policy), config.environment.camera);
-    }
     const sim::ResolvedEpisode run = sim::resolveEpisode(episode, {});
+    std::unique_ptr<Policy> policy;
     const auto t0 = std::chrono::steady_clock::now();
-    const RunResult flown = runEpisode(*env, *policy, run);
+    RunResult flown;
+    if (dual) {
+      DualSystemConfig dc = dualConfig;
+      dc.seed = mixSeed(config.seed, static_cast<std::uint64_t>(index));
+      flown = runDualSystem(*env, base.model, run, dc);
+    } else {
+      policy = makePolicy(config.policy, optionsFor(index));
+      if (config.blank_frames) {
+        policy = std::make_unique<BlankFramesPolicy>(std::move(policy), config.environment.camera);
+      }
+      flown = runEpisode(*env, *policy, run);
+    }
     const double wallMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const auto input = sim::metricsInput(run);
@@ -383,7 +415,48 @@ EvalReport evaluate(const EvalConfig& config,
     timing["episode_id"] = episode.episode_id;
     timing["wall_ms"] = sim::roundForFile(wallMs, 1e-3);
     timing["decisions"] = steps;
-    if (policy->timesDecisions()) {
+    if (dual) {
+      // The run's own figures (deterministic in lockstep and virtual) in the episode line; the
+      // measured ones, per action, in the timing line.
+      double hover = 0, age = 0;
+      long long stale = 0;
+      for (const sim::StepRecord& r : flown.steps) {
+        hover += r.hover_s.value_or(0);
+        age += double(r.vlsf_age_steps.value_or(0));
+        stale += r.vlsf_age_steps.value_or(0) > 0;
+      }
+      line["hover_s"] = sim::roundForFile(hover);
+      line["vlsf_age_mean"] = sim::roundForFile(steps > 0 ? age / double(steps) : 0.0);
+      line["stale_actions"] = stale;
+      if (dualConfig.mode == DualMode::Virtual) {
+        // The declared schedule's latency of each action: deterministic, so the episode's.
+        Json declared = Json::array();
+        for (std::size_t i = 1; i < flown.steps.size(); ++i)
+          declared.push_back(sim::roundForFile(flown.steps[i].decision_ms.value_or(0), 1e-3));
+        line["decision_ms_per_action"] = declared;
+      }
+      Json per = Json::array(), fastPer = Json::array(), slowPer = Json::array();
+      double total = 0;
+      for (const StepTiming& t : flown.timing) {
+        if (t.fast_ms) {
+          fastPer.push_back(sim::roundForFile(*t.fast_ms, 1e-3));
+          slowPer.push_back(sim::roundForFile(t.slow_ms.value_or(0), 1e-3));
+        }
+        // async: the records' decision_ms is the measured latency; otherwise the measured
+        // compute time of lockstep's "slow update, then fast system" or of virtual's roles.
+        const sim::StepRecord& r = flown.steps[std::size_t(t.step)];
+        const double ms = dualConfig.mode == DualMode::Async ? r.decision_ms.value_or(0)
+                                                             : t.decision_ms.value_or(0);
+        per.push_back(sim::roundForFile(ms, 1e-3));
+        total += ms;
+      }
+      timing["decision_ms"] = sim::roundForFile(total, 1e-3);
+      timing["decision_ms_per_action"] = per;
+      // Per decision (a chunk's first action): the fast system's K passes, and the slow
+      // system's encode of the newest frame before it.
+      timing["fast_ms_per_decision"] = fastPer;
+      timing["slow_ms_per_decision"] = slowPer;
+    } else if (policy->timesDecisions()) {
       double total = 0;
       for (const sim::StepRecord& r : flown.steps) total += r.decision_ms.value_or(0);
       timing["decision_ms"] = sim::roundForFile(total, 1e-3);
@@ -453,6 +526,7 @@ EvalReport evaluate(const EvalConfig& config,
   summary["blank_frames"] = config.blank_frames;
   summary["sample_steps"] = config.sample_steps;
   summary["convention"] = sim::toString(config.convention);
+  if (dual) summary["mode"] = modeJson();
   summary["metrics"] = sim::aggregateToJson(out.aggregate);
   Json ci;
   ci["method"] = "wilson";
@@ -481,6 +555,7 @@ EvalReport evaluate(const EvalConfig& config,
   if (config.sample_steps > 0)
     table.addRow({"sample steps (K)", std::to_string(config.sample_steps)});
   table.addRow({"convention", sim::toString(config.convention)});
+  if (dual) table.addRow({"mode", modeJson().dump()});
   table.addRow({"SR", percent(a.success_rate) + " (95 % Wilson interval " +
                           percent(out.success_interval.low) + " to " +
                           percent(out.success_interval.high) + ")"});

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "agent/runtime/dual_system.h"
 #include "agent/runtime/environment.h"
 #include "core/staging.h"
 #include "sim/metrics.h"
@@ -35,6 +36,10 @@ struct EvalConfig {
   bool blank_frames = false;       // BlankFramesPolicy around the policy
   int sample_steps = 0;            // fsd: DDIM passes per decision, 0 = the model's K
   sim::MetricConvention convention = sim::MetricConvention::Textbook;
+  // Policy fsd flies through the dual-system runtime in this mode (its seed: each episode's,
+  // its sample_steps and blank_frames: the fields above); none: lockstep. Any other policy
+  // refuses a mode other than lockstep.
+  std::optional<DualSystemConfig> dual;
   std::string out;                // the output folder
   bool force = false;             // replace an earlier evaluation, or start an unfinished one over
   EnvironmentConfig environment;  // the simulator and the run camera (defaults)

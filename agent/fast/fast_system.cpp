@@ -183,8 +183,14 @@ void FastInference::setContext(const nn::ConstRef<float>& vlsf, std::uint64_t ve
 FastInference::Chunk FastInference::sample(const StateVector& state,
                                            const std::vector<sim::Action>& previous,
                                            std::uint64_t seed) {
-  if (!hasContext_) throw std::logic_error("fast system: setContext before sample");
-  const int N = config_.history, H = config_.horizon, first = 1 + N;
+  begin(state, previous, seed);
+  while (passesLeft() > 0) pass();
+  return finish();
+}
+
+void FastInference::begin(const StateVector& state, const std::vector<sim::Action>& previous,
+                          std::uint64_t seed) {
+  const int N = config_.history;
   // The state and history tokens do not change between passes: once per call.
   Mat<float> s(kStateDim, 1);
   norm_.state.normalize(state.data(), s.data());
@@ -192,24 +198,36 @@ FastInference::Chunk FastInference::sample(const StateVector& state,
   historyInputs<float>(previous, N, norm_.action, history_);
   aed_.past.apply(history_, tokens_.middleCols(1, N));
   tokens_.middleCols(1, N) += aed_.historyPos.weight.value.topRows(N).transpose();
-
   Rng rng(seed);
   gaussianNoise(rng, x_.data(), int(x_.size()));
+  pass_ = 0;
+  begun_ = true;
+}
+
+void FastInference::pass() {
+  if (!hasContext_) throw std::logic_error("fast system: setContext before sampling");
+  if (!begun_ || passesLeft() <= 0) throw std::logic_error("fast system: pass() outside a call");
+  const int N = config_.history, H = config_.horizon, first = 1 + N;
+  const int k = pass_;
   const auto& w1 = aed_.action.fc1.weight.value;
-  for (int k = 0; k < int(steps_.size()); ++k) {
-    hidden_.noalias() = w1.leftCols(kActionDim) * x_;
-    hidden_.colwise() += stepTerms_.col(k);
-    aed_.action.act.apply(hidden_);
-    aed_.action.fc2.apply(hidden_, tokens_.rightCols(H));
-    tokens_.rightCols(H) += aed_.chunkPos.weight.value.topRows(H).transpose();
-    dit_.run(k, tokens_, first, out_);
-    add_.mlp.apply(out_, x0_);
-    // Clean predictions outside the data's range are clipped, as DDPM clips to [-1, 1].
-    x0_ = x0_.cwiseMax(zLow_.replicate(1, H)).cwiseMin(zHigh_.replicate(1, H));
-    if (k + 1 < int(steps_.size()))
-      ddimStep(x_.data(), x0_.data(), alphas_[std::size_t(k)], alphas_[std::size_t(k) + 1],
-               int(x_.size()));
-  }
+  hidden_.noalias() = w1.leftCols(kActionDim) * x_;
+  hidden_.colwise() += stepTerms_.col(k);
+  aed_.action.act.apply(hidden_);
+  aed_.action.fc2.apply(hidden_, tokens_.rightCols(H));
+  tokens_.rightCols(H) += aed_.chunkPos.weight.value.topRows(H).transpose();
+  dit_.run(k, tokens_, first, out_);
+  add_.mlp.apply(out_, x0_);
+  // Clean predictions outside the data's range are clipped, as DDPM clips to [-1, 1].
+  x0_ = x0_.cwiseMax(zLow_.replicate(1, H)).cwiseMin(zHigh_.replicate(1, H));
+  if (k + 1 < int(steps_.size()))
+    ddimStep(x_.data(), x0_.data(), alphas_[std::size_t(k)], alphas_[std::size_t(k) + 1],
+             int(x_.size()));
+  ++pass_;
+}
+
+FastInference::Chunk FastInference::finish() const {
+  if (!begun_ || passesLeft() != 0) throw std::logic_error("fast system: finish() before K passes");
+  const int H = config_.horizon;
   Chunk c;
   c.normalized = x0_;
   for (int h = 0; h < H; ++h) {

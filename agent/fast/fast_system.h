@@ -90,6 +90,16 @@ class FastInference {
   Chunk sample(const StateVector& state, const std::vector<sim::Action>& previous,
                std::uint64_t seed);
 
+  // The same call in pieces, for a caller that may change the context between passes (the
+  // dual-system runtime: a VL_sf published in the middle of the K passes serves the rest, as
+  // in Algorithm 1): begin(), then pass() until passesLeft() is 0 (setContext allowed in
+  // between), then finish(). sample() is exactly that with one context.
+  void begin(const StateVector& state, const std::vector<sim::Action>& previous,
+             std::uint64_t seed);
+  void pass();
+  int passesLeft() const { return int(steps_.size()) - pass_; }
+  Chunk finish() const;
+
   const std::vector<int>& steps() const { return steps_; }
 
  private:
@@ -106,6 +116,8 @@ class FastInference {
   Mat<float> tokens_, out_, hidden_, x_, x0_, history_;
   std::uint64_t contextVersion_ = 0;
   bool hasContext_ = false;
+  int pass_ = 0;  // passes done since begin()
+  bool begun_ = false;
 };
 
 }  // namespace fsd::agent::fast

@@ -7,13 +7,10 @@
 
 namespace fsd::agent {
 
-namespace {
-// The same image: then one render serves the policy and the caller.
 bool sameFrames(const worlds::CameraConfig& a, const worlds::CameraConfig& b) {
   return a.width == b.width && a.height == b.height && a.fov_deg == b.fov_deg &&
          a.pitch_deg == b.pitch_deg;
 }
-}  // namespace
 
 RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs, const std::function<void(const StepView&)>& on_step) {

@@ -2,10 +2,12 @@
 
 #include <filesystem>
 
+#include "agent/model/fsd_model.h"
 #include "agent/runtime/environment.h"
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
 #include "agent/runtime/run_recorder.h"
+#include "core/error.h"
 #include "core/text.h"
 #include "worlds/describe.h"
 #include "worlds/generator.h"
@@ -44,6 +46,16 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
     if (fs::exists(vocab)) po.dataset_vocab_path = vocab;
   }
   po.seed = options.seed.value_or(scenario.seed.value_or(0));
+  if (options.dual) {
+    if (name != "fsd")
+      throw Error("--mode " + std::string(toString(options.dual->mode)) +
+                  ": the dual-system runtime flies policy fsd (a slow and a fast system); this "
+                  "scenario's policy is '" +
+                  name + "'");
+    if (!po.model_path.empty())
+      po.model = std::make_shared<const model::FsdModel>(model::FsdModel::load(po.model_path));
+  }
+  // Also for the dual-system runtime: the model's checks (a model, its vocabulary).
   const std::unique_ptr<Policy> policy = makePolicy(name, po);
 
   RecorderConfig rc;
@@ -59,17 +71,25 @@ PlayReport playScenario(const Scenario& scenario, const PlayOptions& options) {
   Environment env(std::move(world), ec);
 
   const int max_steps = episode.episode.max_steps;
-  const RunResult result =
-      runEpisode(env, *policy, episode, recorder.needs(), [&](const StepView& v) {
-        recorder.onStep(v);
-        if (!options.progress) return;
-        const sim::StepRecord& r = v.record;
-        options.progress("step " + std::to_string(r.step) + "/" + std::to_string(max_steps) + " " +
-                         (r.action ? sim::toString(*r.action) : "start") + " (" +
-                         fixed(r.position.x) + ", " + fixed(r.position.y) + ", " +
-                         fixed(r.position.z) + ")" +
-                         (r.done ? std::string(" ") + sim::toString(r.reason) : ""));
-      });
+  const auto onStep = [&](const StepView& v) {
+    if (options.cancel && options.cancel->load()) throw Error("interrupted");
+    recorder.onStep(v);
+    if (!options.progress) return;
+    const sim::StepRecord& r = v.record;
+    options.progress("step " + std::to_string(r.step) + "/" + std::to_string(max_steps) + " " +
+                     (r.action ? sim::toString(*r.action) : "start") + " (" + fixed(r.position.x) +
+                     ", " + fixed(r.position.y) + ", " + fixed(r.position.z) + ")" +
+                     (r.done ? std::string(" ") + sim::toString(r.reason) : ""));
+  };
+  RunResult result;
+  if (options.dual) {
+    DualSystemConfig dc = *options.dual;
+    dc.seed = po.seed;
+    dc.cancel = options.cancel;
+    result = runDualSystem(env, po.model, episode, dc, recorder.needs(), onStep);
+  } else {
+    result = runEpisode(env, *policy, episode, recorder.needs(), onStep);
+  }
 
   RunDump dump = recorder.finish(result, episode, env.world());
   PlayReport report;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "agent/runtime/dual_system.h"
 #include "agent/runtime/scenario.h"
 #include "sim/metrics.h"
 #include "sim/step_record.h"
@@ -20,6 +21,12 @@ struct PlayOptions {
   sim::MetricConvention convention = sim::MetricConvention::Textbook;
   bool force = false;
   std::optional<std::uint64_t> seed;  // the policy's seed, over the scenario's `seed`
+  // Fly an fsd policy with the dual-system runtime in this mode (its seed and sample steps are
+  // the scenario's); none: the synchronous policy runner. Any other policy refuses a mode.
+  std::optional<DualSystemConfig> dual;
+  // Checked between waypoints: when it turns true the run stops (threads joined) and nothing is
+  // left in out_dir; playScenario throws fsd::Error "interrupted".
+  const std::atomic<bool>* cancel = nullptr;
   // Called once per waypoint with a one-line progress text.
   std::function<void(const std::string&)> progress;
 };

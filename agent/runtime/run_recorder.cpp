@@ -1,5 +1,7 @@
 #include "agent/runtime/run_recorder.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -47,13 +49,63 @@ json::Json trajectoryToJson(const sim::Episode& episode,
 
 }  // namespace
 
+namespace {
+
+// timing.jsonl: the runtime's measured times, or else the records' measured decision_ms, which
+// then leave the records (unless they belong there).
+std::string timingLines(const RunResult& result, std::vector<sim::StepRecord>& steps) {
+  std::string out;
+  const auto ms = [](const std::optional<double>& v) {
+    return v ? json::Json(sim::roundForFile(*v, 1e-3)) : json::Json(nullptr);
+  };
+  if (!result.timing.empty()) {
+    for (const StepTiming& t : result.timing) {
+      json::Json line;
+      line["step"] = t.step;
+      line["decision_ms"] = ms(t.decision_ms);
+      line["slow_ms"] = ms(t.slow_ms);
+      line["fast_ms"] = ms(t.fast_ms);
+      out += line.dump() + "\n";
+    }
+  }
+  if (result.decisions_in_records) return out;
+  for (sim::StepRecord& r : steps) {
+    if (!r.decision_ms) continue;
+    if (result.timing.empty()) {
+      json::Json line;
+      line["step"] = r.step;
+      line["decision_ms"] = ms(r.decision_ms);
+      out += line.dump() + "\n";
+    }
+    r.decision_ms.reset();
+  }
+  return out;
+}
+
+std::string eventLines(const std::vector<RunEvent>& events) {
+  std::string out;
+  for (const RunEvent& e : events) {
+    json::Json line;
+    line["t_ms"] = sim::roundForFile(e.t_ms, 1e-3);
+    line["thread"] = e.thread;
+    line["event"] = e.event;
+    line["step"] = e.step;
+    line["version"] = e.version == 0 ? json::Json(nullptr) : json::Json(e.version);
+    out += line.dump() + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
 const FolderKind& runDumpKind() {
   // timing.jsonl: the measured wall times of the deterministic dual-system modes (DESIGN.md).
-  static const FolderKind kind{"a run dump",
-                               "trajectory.json",
-                               kTrajectorySchema,
-                               {"frames/*.png", "depth/*.png", "depth_mm/*.png", "metrics.json",
-                                "topdown.png", "montage.png", "video.mp4", "timing.jsonl"}};
+  static const FolderKind kind{
+      "a run dump",
+      "trajectory.json",
+      kTrajectorySchema,
+      {"frames/*.png", "depth/*.png", "depth_mm/*.png", "metrics.json", "topdown.png",
+       "montage.png", "video.mp4", "timing.jsonl", "events.jsonl"}};
   return kind;
 }
 
@@ -115,17 +167,10 @@ RunDump RunRecorder::finish(const RunResult& result, const sim::ResolvedEpisode&
   // decision times leave trajectory.json for timing.jsonl, so that two runs with one seed give
   // the same dump apart from timing.jsonl.
   std::vector<sim::StepRecord> steps = result.steps;
-  std::string timing;
-  for (sim::StepRecord& r : steps) {
-    if (!r.decision_ms) continue;
-    json::Json line;
-    line["step"] = r.step;
-    line["decision_ms"] = sim::roundForFile(*r.decision_ms, 1e-3);
-    timing += line.dump() + "\n";
-    r.decision_ms.reset();
-  }
+  const std::string timing = timingLines(result, steps);
   put("trajectory.json", json::dumpReadable(trajectoryToJson(episode.episode, steps)));
   if (!timing.empty()) put("timing.jsonl", timing);
+  if (!result.events.empty()) put("events.jsonl", eventLines(result.events));
   if (const auto input = sim::metricsInput(episode)) {
     dump.metrics = sim::computeMetrics(result.steps, *input, config_.convention);
     put("metrics.json", json::dumpReadable(sim::metricsToJson(*dump.metrics)));
@@ -147,10 +192,22 @@ RunDump RunRecorder::finish(const RunResult& result, const sim::ResolvedEpisode&
     if (!writer.isOpened()) {
       throw Error(folder_.path() + "/video.mp4: cannot write: OpenCV has no MPEG-4 encoder here");
     }
+    // A dual-system run (its records carry hover_s) is timed on the simulated clock: waypoint
+    // N's frame stays up from its arrival until the UAV reaches N + 1 (its hover included), so
+    // the video shows the flight at a real UAV's pace; other runs show one frame per waypoint.
+    const bool realPace = result.steps.size() > 1 && result.steps[1].hover_s.has_value();
     cv::Mat bgr;
-    for (const cv::Mat& f : kept_->frames) {
-      cv::cvtColor(f, bgr, cv::COLOR_RGB2BGR);
-      writer.write(bgr);
+    double shown = 0;  // simulated seconds covered by the frames written so far
+    for (std::size_t i = 0; i < kept_->frames.size(); ++i) {
+      cv::cvtColor(kept_->frames[i], bgr, cv::COLOR_RGB2BGR);
+      int repeats = 1;
+      if (realPace) {
+        const double until = i + 1 < result.steps.size() ? result.steps[i + 1].sim_time_s
+                                                         : result.steps[i].sim_time_s + 1;
+        repeats = std::max(1, int(std::lround((until - shown) * config_.video_fps)));
+        shown += repeats / config_.video_fps;
+      }
+      for (int r = 0; r < repeats; ++r) writer.write(bgr);
     }
     writer.release();
     files.push_back("video.mp4");

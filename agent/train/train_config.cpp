@@ -184,6 +184,13 @@ TrainConfig parseTrainConfig(const std::string& text, const std::string& label) 
     if (!v->is_boolean()) json::failValue(label, "/stage2_lora", "true or false", *v);
     c.stage2_lora = v->get<bool>();
   }
+  c.stage2_stale_rate = readReal(r, {"stage2_stale_rate", 0, 1}, c.stage2_stale_rate);
+  if (const auto v = r.optionalNumber("stage2_stale_steps")) {
+    if (!(*v >= 1 && *v <= 64 && *v == double(int(*v))))
+      r.failAt("stage2_stale_steps", "an integer from 1 to 64");
+    c.stage2_stale_steps = int(*v);
+  }
+  if (const auto init = r.optionalString("init")) c.init = *init;
   if (c.stage1.steps == 0 && c.stage2.steps == 0)
     r.failAt("stage1", "a stage with steps > 0 (both stages have 0 steps)");
   c.extras = r.finish();
@@ -210,6 +217,13 @@ std::string trainConfigJson(const TrainConfig& c) {
   doc["stage1"] = stageJson(c.stage1);
   doc["stage2"] = stageJson(c.stage2);
   doc["stage2_lora"] = c.stage2_lora;
+  // Written only when used, so that the config files of earlier runs keep their bytes (and
+  // --resume accepts them).
+  if (c.stage2_stale_rate > 0) {
+    doc["stage2_stale_rate"] = c.stage2_stale_rate;
+    doc["stage2_stale_steps"] = c.stage2_stale_steps;
+  }
+  if (!c.init.empty()) doc["init"] = c.init;
   json::putExtras(doc, c.extras);
   return json::dumpReadable(doc);
 }

@@ -55,6 +55,16 @@ struct TrainConfig {
   int weight_decay_exp = 5;  // AdamW weight decay 10^-exp (DESIGN.md: 1e-5)
   StageConfig stage1, stage2;
   bool stage2_lora = false;  // stage 2 trains LoRA adapters (alpha 16) instead of every weight
+  // Staleness-aware stage 2 (the asynchronous runtime, docs/internals/runtime.md): each sample
+  // at waypoint t > 0 takes, with this probability, the VL_sf of waypoint t - stale_steps (the
+  // first waypoint when t is smaller) instead of its own, as the fast system meets it when it
+  // decides while the UAV flies. 0: every sample its own (the paper's training).
+  double stage2_stale_rate = 0;
+  int stage2_stale_steps = 1;
+  // A model file to start from instead of a fresh initialisation (its weights and its
+  // normalisation; /model must be its config): `fsdvln train --init`, for a stage-2 fine-tune
+  // of a trained model. "" for none.
+  std::string init;
   int lora_rank = 8;
   int log_every = 10;          // loss.csv row every N steps
   int checkpoint_every = 200;  // steps between checkpoints (and at each stage's end)

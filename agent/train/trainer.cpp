@@ -22,6 +22,7 @@
 #include "core/files.h"
 #include "core/json_reader.h"
 #include "core/parallel.h"
+#include "core/sha256.h"
 #include "core/text.h"
 
 namespace fsd::agent::train {
@@ -41,6 +42,7 @@ struct GroupBatch {
   Mat<float> states, history, noisy, target, weight;  // weight [1 x H W]: w_t m_{t,h}
   std::vector<float> steps;
   std::vector<SampleRef> refs;
+  std::vector<int> context_t;  // the waypoint whose VL_sf each sample sees (stage 2)
 };
 
 GroupBatch makeGroup(const TrainData& data, const std::vector<SampleRef>& refs,
@@ -78,6 +80,11 @@ GroupBatch makeGroup(const TrainData& data, const std::vector<SampleRef>& refs,
     fast::addNoise(g.target.middleCols(s * H, H).data(), eps.data(),
                    fast::alphaBar(k, fc.diffusion.train_steps), int(eps.size()),
                    g.noisy.middleCols(s * H, H).data());
+    // Drawn only when asked for, so that a run without staleness keeps its random stream.
+    int ct = t;
+    if (config.stage2_stale_rate > 0 && t > 0 && rng.chance(config.stage2_stale_rate))
+      ct = std::max(0, t - config.stage2_stale_steps);
+    g.context_t.push_back(ct);
   }
   return g;
 }
@@ -337,7 +344,15 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   std::vector<int> episodeSet(static_cast<std::size_t>(E));
   std::iota(episodeSet.begin(), episodeSet.end(), 0);
 
-  model::FsdModel m = model::FsdModel::initialized(config.model, data.vocab, config.seed);
+  model::FsdModel m = config.init.empty()
+                          ? model::FsdModel::initialized(config.model, data.vocab, config.seed)
+                          : model::FsdModel::load(config.init);
+  if (!config.init.empty()) {
+    if (model::configToJson(m.config()) != model::configToJson(config.model))
+      throw Error("train config: /model: differs from the config of " + config.init +
+                  " (a run from --init trains that model's sizes)");
+    m.checkVocabulary(data.vocab, config.init, "the train data");
+  }
   Checkpoint ck;
   std::optional<nn::SafetensorsData> saved;
   if (options.resume && fs::is_regular_file(ckptFile)) {
@@ -358,7 +373,8 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     const std::string source = "train split" +
                                (options.data_label.empty() ? "" : " of " + options.data_label) +
                                ", " + std::to_string(E) + " episodes";
-    ck.normalization = fitNormalization(*stats, source);
+    // A model to start from keeps the statistics its weights were trained with.
+    ck.normalization = config.init.empty() ? fitNormalization(*stats, source) : m.normalization;
   }
   m.normalization = ck.normalization;
   worlds::CameraConfig camera;
@@ -618,7 +634,7 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
           for (int s = 0; s < W; ++s)
             context.middleCols(s * M, M) =
                 vlsf[std::size_t(g.refs[std::size_t(s)].episode)].middleCols(
-                    g.refs[std::size_t(s)].t * M, M);
+                    g.context_t[std::size_t(s)] * M, M);
           const Mat<float> pred = net.forward(g.states, g.history, g.noisy, g.steps, context,
                                               nn::Layout::uniform(W, M));
           Mat<float> dpred;
@@ -649,6 +665,15 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     prov["stage1_steps"] = steps1;
     prov["stage2_steps"] = steps2;
     prov["stage2_lora"] = config.stage2_lora;
+    if (config.stage2_stale_rate > 0) {
+      prov["stage2_stale_rate"] = config.stage2_stale_rate;
+      prov["stage2_stale_steps"] = config.stage2_stale_steps;
+    }
+    if (!config.init.empty()) {
+      prov["init"] = config.init;
+      prov["init_sha256"] = sha256File(config.init);
+      prov["init_provenance"] = json::parse(m.provenance, config.init);
+    }
     prov["train_config"] = json::parse(configText, configFile);
     m.provenance = prov.dump();
     m.save(modelFile);
@@ -656,6 +681,12 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   }
   result.model = m;
   return result;
+}
+
+TrainConfig withInit(TrainConfig config, const std::string& path) {
+  config.model = model::FsdModel::load(path).config();
+  config.init = path;
+  return config;
 }
 
 namespace {

@@ -55,6 +55,10 @@ struct TrainResult {
 TrainResult trainModel(const TrainData& data, const TrainConfig& config,
                        const TrainOptions& options);
 
+// `config` made to start from the model file `path` (`fsdvln train --init`): its `init` set and
+// its /model replaced by that model's config. fsd::Error naming the file for a bad model.
+TrainConfig withInit(TrainConfig config, const std::string& path);
+
 // Trainable policies by name, as the runtime registers policies: `fsdvln train --model NAME`
 // runs the one registered under NAME ("fsd": trainModel). A second registration of a name
 // throws fsd::Error; registerTrainer returns true for a static initialiser.

@@ -120,3 +120,25 @@ TEST_CASE("the same steps give the same bytes, later actions are counted as igno
   CHECK(a.find("\"ignored\":1") != std::string::npos);
   CHECK(a.find("{\"summary\":{\"steps\":") != std::string::npos);
 }
+
+TEST_CASE("planMove is the motion step() executes when nothing is in the way", "[sim][simulator]") {
+  Simulator sim(fsd::test::testCity());
+  sim.reset(FilePose{{-40, -60, 10}, 20});
+  Vec3 p = sim.last().position;
+  double yaw = sim.last().yaw_deg, t = 0;
+  for (Action a : {Action::Forward9, Action::TurnLeft, Action::Forward3, Action::Ascend,
+                   Action::TurnRight, Action::Forward6, Action::Descend, Action::Stop}) {
+    const PlannedMove m = planMove(sim.config(), p, yaw, a);
+    const StepRecord& r = sim.step(a);
+    REQUIRE_FALSE(r.collided);
+    CHECK(r.position.x == m.position.x);  // the same arithmetic, to the bit
+    CHECK(r.position.y == m.position.y);
+    CHECK(r.position.z == m.position.z);
+    CHECK(r.yaw_deg == m.yaw_deg);
+    CHECK(r.sim_time_s == Approx(t + m.duration_s));
+    p = m.position;
+    yaw = m.yaw_deg;
+    t = r.sim_time_s;
+  }
+  CHECK(planMove(sim.config(), p, yaw, Action::Stop).duration_s == 0);
+}

@@ -101,6 +101,12 @@ TEST_CASE("eval: bad flags exit 2, bad inputs exit 1, and nothing is written", "
        path("none.jsonl") + ": cannot open: No such file or directory"},
       {data() + " --policy fsd", 1, "policy 'fsd' needs a `model` file"},
       {data() + " --policy fsd --model " + path("ds/vocab.json"), 1, path("ds/vocab.json")},
+      {data() + " --policy oracle --mode async", 1,
+       "mode: async is the dual-system runtime's, for policy fsd"},
+      {data() + " --policy oracle --mode fast", 2, "--mode"},
+      {data() + " --policy oracle --mode async --time-scale 0", 2, "--time-scale"},
+      {data() + " --policy oracle --mode virtual --slow-ms -1", 2,
+       "--mode: dual-system runtime: slow_ms"},
   };
   for (const Case& c : cases) {
     const auto r = runFsdvln("eval " + c.args + " --out " + out);
@@ -173,4 +179,40 @@ TEST_CASE("eval killed with SIGKILL continues on the next run and ends with the 
   CHECK(withoutTiming(out) == withoutTiming(whole));
   CHECK(countLines(slurp(out + "/timing.jsonl")) == 6);
   CHECK_FALSE(fs::exists(journal));
+}
+
+TEST_CASE(
+    "eval --mode: lockstep is the default, virtual with zero latencies has lockstep's "
+    "results, async runs and says so",
+    "[cli][eval][gl]") {
+  const std::string model = path("m.safetensors");
+  const std::string base = data() + " --policy fsd --model " + model + " --limit 3 --quiet";
+  const auto d = runFsdvln("eval " + base + " --out " + path("m-default"));
+  const auto l = runFsdvln("eval " + base + " --mode lockstep --out " + path("m-lock"));
+  const auto v = runFsdvln("eval " + base + " --mode virtual --slow-ms 0 --fast-pass-ms 0 --out " +
+                           path("m-virt"));
+  const auto a = runFsdvln("eval " + base + " --mode async --threads 1 --out " + path("m-async"));
+  INFO(d.err + l.err + v.err + a.err);
+  REQUIRE(d.exit_code == 0);
+  REQUIRE(l.exit_code == 0);
+  REQUIRE(v.exit_code == 0);
+  REQUIRE(a.exit_code == 0);
+  CHECK(slurp(path("m-default/episodes.jsonl")) == slurp(path("m-lock/episodes.jsonl")));
+  // The same flights; only the declared (zero) latencies are in virtual's lines.
+  const auto lines = [](const std::string& file) {
+    std::vector<nlohmann::json> out;
+    std::istringstream in(slurp(file));
+    std::string line;
+    while (std::getline(in, line)) {
+      auto j = nlohmann::json::parse(line);
+      j.erase("decision_ms_per_action");
+      out.push_back(j);
+    }
+    return out;
+  };
+  CHECK(lines(path("m-lock/episodes.jsonl")) == lines(path("m-virt/episodes.jsonl")));
+  const auto summary = nlohmann::json::parse(slurp(path("m-async/summary.json")));
+  CHECK(summary["mode"]["name"] == "async");
+  CHECK(summary["mode"]["time_scale"] == 0.01);
+  CHECK(nlohmann::json::parse(slurp(path("m-lock/summary.json")))["mode"]["name"] == "lockstep");
 }

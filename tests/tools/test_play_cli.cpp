@@ -1,13 +1,18 @@
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "run_command.h"
 
 using fsd::test::countLines;
 using fsd::test::runFsdvln;
+using fsd::test::slurp;
 using fsd::test::sourcePath;
 namespace fs = std::filesystem;
 
@@ -118,4 +123,58 @@ TEST_CASE("world map --episode draws the episode's map, a bad index is one line"
   CHECK(countLines(bad.err) == 1);
   CHECK(bad.err.find("got 3") != std::string::npos);
   CHECK_FALSE(fs::exists(png));
+}
+
+TEST_CASE(
+    "play --mode async: the dump holds the event log; a policy without a slow system "
+    "refuses a mode",
+    "[cli][gl]") {
+  const fs::path out = tempPath("play-async");
+  fs::remove_all(out);
+  const auto r = runFsdvln("play " + sourcePath("scenarios/figure4_fsd.json") +
+                           " --mode async --quiet --out " + out.string());
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(fs::exists(out / "events.jsonl"));
+  CHECK(fs::exists(out / "timing.jsonl"));
+  const std::string events = slurp((out / "events.jsonl").string());
+  for (const char* e : {"\"encode\"", "\"publish\"", "\"decide\"", "\"commit\"", "\"depart\""})
+    CHECK(events.find(e) != std::string::npos);
+  CHECK(slurp((out / "trajectory.json").string()).find("\"hover_s\"") != std::string::npos);
+  fs::remove_all(out);
+  const auto bad = runFsdvln("play " + sourcePath("scenarios/collision.json") +
+                             " --mode lockstep --out " + out.string());
+  CHECK(bad.exit_code == 1);
+  CHECK(countLines(bad.err) == 1);
+  CHECK(bad.err.find("the dual-system runtime flies policy fsd") != std::string::npos);
+  CHECK_FALSE(fs::exists(out));
+}
+
+TEST_CASE("play: Ctrl-C mid-flight joins the runtime's threads and leaves no dump", "[cli][gl]") {
+  const fs::path out = tempPath("play-int");
+  fs::remove_all(out);
+  // At a real UAV's pace the flight takes about a minute: interrupt it after a second.
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const std::string cmd =
+        std::string(FSDVLN_BINARY) + " play " + sourcePath("scenarios/figure4_fsd.json") +
+        " --mode async --time-scale 1 --quiet --out " + out.string() + " > /dev/null 2>&1";
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  waitpid(pid, &status, 0);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  CHECK(secs < 5);  // it stopped at once, not after the flight
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 1);
+  CHECK_FALSE(fs::exists(out));
+  // Nor a staging folder beside it.
+  for (const auto& e : fs::directory_iterator(out.parent_path()))
+    CHECK(e.path().filename().string().find("." + out.filename().string() + ".partial") ==
+          std::string::npos);
 }

@@ -164,3 +164,33 @@ TEST_CASE("Fast system sizes and impossible configs", "[fast]") {
   FastInference infer(net, defaultNormalization());
   REQUIRE_THROWS_AS(infer.sample({}, {}, 1), std::logic_error);
 }
+
+TEST_CASE(
+    "Sampling in passes: begin + K passes + finish is sample(), and a context changed "
+    "between passes serves the rest",
+    "[fast][infer]") {
+  const Config c = test::tinyConfig();
+  FastSystem<float> net = randomNet(c, 6, 5);
+  FastInference a(net, defaultNormalization()), b(net, defaultNormalization());
+  const Mat<float> vl = seededMat(8, 6, 3), vl2 = seededMat(8, 6, 4);
+  const StateVector state = {10, 0, 3, 0, 1, 13, 0, 10, 2};
+  a.setContext(vl);
+  b.setContext(vl);
+  const auto whole = a.sample(state, {Action::Ascend}, 99);
+  b.begin(state, {Action::Ascend}, 99);
+  CHECK_THROWS_AS(b.finish(), std::logic_error);
+  const int K = b.passesLeft();
+  REQUIRE(K == int(a.steps().size()));
+  while (b.passesLeft() > 0) b.pass();
+  CHECK_THROWS_AS(b.pass(), std::logic_error);
+  const auto pieces = b.finish();
+  REQUIRE(std::memcmp(whole.normalized.data(), pieces.normalized.data(),
+                      sizeof(float) * std::size_t(whole.normalized.size())) == 0);
+  // A new VL_sf before the last pass changes the result; the same one again does not.
+  b.begin(state, {Action::Ascend}, 99);
+  for (int k = 0; k < K - 1; ++k) b.pass();
+  b.setContext(vl2, 2);
+  b.pass();
+  CHECK(b.finish().normalized != whole.normalized);
+  CHECK(b.contextVersion() == 2);
+}
