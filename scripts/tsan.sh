@@ -7,8 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 DIR="${FSDVLN_TSAN_DIR:-build-tsan}"
 mkdir -p "$DIR"
-cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFSDVLN_SANITIZE=thread \
-  -DFSDVLN_NATIVE=OFF -DFSDVLN_TSAN_TEST=OFF > "$DIR/configure.log" 2>&1 ||
+# -O1 -g1: what ThreadSanitizer asks for (line tables for its reports), and a quicker build.
+cmake -S . -B "$DIR" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+  -DFSDVLN_SANITIZE=thread -DFSDVLN_NATIVE=OFF -DFSDVLN_TSAN_TEST=OFF > "$DIR/configure.log" 2>&1 ||
   { cat "$DIR/configure.log"; exit 1; }
 cmake --build "$DIR" -j"$(nproc)" --target test_agent
 # halt_on_error: the first report fails the test; no suppressions are needed (no GL here).

@@ -143,8 +143,8 @@ std::string ms3(const Stats& s) {
 
 LatencyReport latencyTables(const LatencyConfig& config,
                             const std::function<void(const std::string&)>& progress) {
-  if (config.limit < 1) throw Error("limit: expected at least 1 episode, got " +
-                                    std::to_string(config.limit));
+  if (config.limit < 1)
+    throw Error("limit: expected at least 1 episode, got " + std::to_string(config.limit));
   if (!(config.time_scale > 0 && config.time_scale <= 100))
     throw Error("time_scale: expected a number above 0 to 100, got " + fixed(config.time_scale, 6));
   if (config.model.empty()) throw Error("model: the fsd model file is required");
@@ -246,8 +246,8 @@ LatencyReport latencyTables(const LatencyConfig& config,
     row["decision_ms"] = {{"mean", d.mean}, {"median", d.median}, {"p95", d.p95}};
     row["total_steps"] = steps;
     row["total_decision_s"] = total / 1000;
-    row["solved_by_all"] = {{"episodes", solvedByAll}, {"steps", stepsAll},
-                            {"decision_s", totalAll / 1000}};
+    row["solved_by_all"] = {
+        {"episodes", solvedByAll}, {"steps", stepsAll}, {"decision_s", totalAll / 1000}};
     rows.push_back(row);
   }
   const double lockMean = stats(results.at("lockstep").decision_ms).mean;
@@ -264,8 +264,8 @@ LatencyReport latencyTables(const LatencyConfig& config,
       " (wall seconds per simulated second of flight); async flies one episode at a time\n" +
       "- virtual: the async run's medians declared, slow " + fixed(declaredSlow, 3) +
       " ms per frame, fast " + fixed(declaredPass, 4) + " ms per pass, at a real UAV's pace\n" +
-      "- machine: " + machine() + "\n" + "- episodes every mode solves: " +
-      std::to_string(solvedByAll) + "\n";
+      "- machine: " + machine() + "\n" +
+      "- episodes every mode solves: " + std::to_string(solvedByAll) + "\n";
   std::string md = "# Latency: Tables 2 and 3\n\n" + header +
                    "\n## Table 2: per-action latency (ms)\n\n" + t2.markdown() +
                    "\nsingle action generation: the fast system's K passes of one decision; data "
@@ -275,8 +275,8 @@ LatencyReport latencyTables(const LatencyConfig& config,
                    "\n## Table 3: total steps and decision time\n\n" + t3.markdown();
   const std::string summary =
       "async decision latency " + fixed(asyncMean, 3) + " ms per action vs lockstep " +
-      fixed(lockMean, 3) + " ms (" + (asyncMean > 0 ? fixed(lockMean / asyncMean, 1) + "x" :
-                                                      std::string("async 0")) +
+      fixed(lockMean, 3) + " ms (" +
+      (asyncMean > 0 ? fixed(lockMean / asyncMean, 1) + "x" : std::string("async 0")) +
       " lower); total decision time " + fixed(asyncTotal / 1000, 2) + " s vs " +
       fixed(lockTotal / 1000, 2) + " s (" +
       fixed(lockTotal > 0 ? 100 * (1 - asyncTotal / lockTotal) : 0, 1) + " % below)";

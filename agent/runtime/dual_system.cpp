@@ -130,19 +130,20 @@ class Frames {
 
 struct ChunkAction {
   sim::Action action;
-  std::uint64_t version = 0;     // the VL_sf version behind it
-  std::int64_t vlsf_step = 0;    // the step of that VL_sf's frame
-  double commit = 0;             // when it was committed (simulated s, or wall ms in async)
-  double decision_ms = 0;        // measured compute of its decision (the chunk's first action)
+  std::uint64_t version = 0;   // the VL_sf version behind it
+  std::int64_t vlsf_step = 0;  // the step of that VL_sf's frame
+  double commit = 0;           // when it was committed (simulated s, or wall ms in async)
+  double decision_ms = 0;      // measured compute of its decision (the chunk's first action)
   double slow_ms = 0, fast_ms = 0;
-  bool first = false;            // the chunk's first action: where a decision was made
+  bool first = false;  // the chunk's first action: where a decision was made
 };
 
 // ------------------------------------------------------------------ lockstep and virtual
 
 RunResult runSequential(Environment& env, const model::FsdModel& model,
                         const sim::ResolvedEpisode& episode, const DualSystemConfig& cfg,
-                        const RunNeeds& needs, const std::function<void(const StepView&)>& on_step) {
+                        const RunNeeds& needs,
+                        const std::function<void(const StepView&)>& on_step) {
   const bool lockstep = cfg.mode == DualMode::Lockstep;
   const double S = lockstep ? 0 : cfg.slow_ms / 1000, F = lockstep ? 0 : cfg.fast_pass_ms / 1000;
   sim::Simulator& simulator = env.sim();
@@ -281,6 +282,12 @@ RunResult runSequential(Environment& env, const model::FsdModel& model,
 
 // ------------------------------------------------------------------------------- async
 
+// The spin windows of AsyncRun::await: the first frame may take a GL context's creation (about
+// 50 ms); a later one is due within the render of one frame after the UAV's arrival.
+constexpr Clock::duration kFirstSpin = std::chrono::milliseconds(200);
+constexpr Clock::duration kSpinLead = std::chrono::microseconds(300);
+constexpr Clock::duration kSpinTail = std::chrono::milliseconds(3);
+
 class AsyncRun {
  public:
   AsyncRun(Environment& env, const model::FsdModel& model, const sim::ResolvedEpisode& episode,
@@ -300,10 +307,17 @@ class AsyncRun {
     result.decisions_in_records = true;
     result.steps.push_back(
         simulator.reset(episode_.episode.start, episode_.goal(), episode_.episode.max_steps));
-    start_ = Clock::now();
     Joiner joiner{*this, {}, {}};
     joiner.slow = std::thread([this] { guarded([this] { slowLoop(); }); });
     joiner.fast = std::thread([this] { guarded([this] { fastLoop(); }); });
+    {
+      // The episode's clock starts once both systems are warm (see warmUp).
+      std::unique_lock<std::mutex> lock(mutex_);
+      cv_.wait(lock, [this] { return stop_ || warm_ == 2; });
+      start_ = Clock::now();
+      started_ = true;
+    }
+    notifyAll();
 
     for (int t = 0;; ++t) {
       const sim::StepRecord& record = result.steps.back();
@@ -315,7 +329,7 @@ class AsyncRun {
         mailbox_ = Mail{t, record.sim_time_s, slowRole_.blank() ? cv::Mat() : frame.clone()};
         event(envEvents_, "frame", t, 0);
       }
-      cv_.notify_all();
+      notifyAll();
       if (on_step) on_step(frames.view(record));
       if (record.done) break;
       // The decision for this waypoint.
@@ -349,8 +363,8 @@ class AsyncRun {
       next.vlsf_age_steps = t - a.vlsf_step;
       next.hover_s = hover;
       next.decision_ms = decisionMs;
-      result.timing.push_back({next.step, decisionMs, a.first ? std::optional<double>(a.slow_ms)
-                                                              : std::nullopt,
+      result.timing.push_back({next.step, decisionMs,
+                               a.first ? std::optional<double>(a.slow_ms) : std::nullopt,
                                a.first ? std::optional<double>(a.fast_ms) : std::nullopt});
       const Clock::time_point depart = std::max(frameAt, committedAt);
       const Clock::time_point arrival =
@@ -364,11 +378,12 @@ class AsyncRun {
         event(envEvents_, "depart", t, a.version);
         if (done) stop_ = true;
       }
-      cv_.notify_all();
+      notifyAll();
       if (!done) {
         std::unique_lock<std::mutex> lock(mutex_);
         // Never longer than the flight itself (plus a second), whatever the clock does.
-        const Clock::time_point latest = Clock::now() + toDuration(flight * cfg_.time_scale * 1000 + 1000);
+        const Clock::time_point latest =
+            Clock::now() + toDuration(flight * cfg_.time_scale * 1000 + 1000);
         while (!stop_ && Clock::now() < arrival && Clock::now() < latest) {
           if (cfg_.cancel && cfg_.cancel->load()) break;
           cv_.wait_until(lock, std::min(arrival, Clock::now() + std::chrono::milliseconds(20)));
@@ -404,7 +419,7 @@ class AsyncRun {
         std::lock_guard<std::mutex> lock(run.mutex_);
         run.stop_ = true;
       }
-      run.cv_.notify_all();
+      run.notifyAll();
       if (slow.joinable()) slow.join();
       if (fast.joinable()) fast.join();
     }
@@ -412,14 +427,17 @@ class AsyncRun {
   };
 
   static Clock::duration toDuration(double ms) {
-    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms));
+    return std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double, std::milli>(ms));
   }
   double nowMs() const { return msBetween(start_, Clock::now()); }
   void event(std::vector<RunEvent>& list, const char* what, int step, std::uint64_t version) {
-    if (cfg_.events) list.push_back({nowMs(), &list == &envEvents_   ? "env"
-                                              : &list == &slowEvents_ ? "slow"
-                                                                      : "fast",
-                                     what, step, version});
+    if (cfg_.events)
+      list.push_back({nowMs(),
+                      &list == &envEvents_    ? "env"
+                      : &list == &slowEvents_ ? "slow"
+                                              : "fast",
+                      what, step, version});
   }
 
   template <typename Fn>
@@ -430,19 +448,44 @@ class AsyncRun {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!error_) error_ = std::current_exception();
       stop_ = true;
-      cv_.notify_all();
+      notifyAll();
     }
   }
 
+  // A new thread's first encode or sample pays for its memory (a fresh malloc arena,
+  // first-touched buffers): about 0.7 ms here, several times a warm call. A running UAV's
+  // computer is warm, so each role runs once on a dummy input before the episode's clock starts
+  // (the episode runner's thread, reused from episode to episode, is warm in the same way).
+  // False on stop.
+  bool warmUp(const std::function<void()>& work) {
+    work();
+    std::unique_lock<std::mutex> lock(mutex_);
+    ++warm_;
+    lock.unlock();
+    notifyAll();
+    lock.lock();
+    return waitFor(lock, [this] { return started_; });
+  }
+
   void slowLoop() {
+    const int size = model_.config().slow.image_size;
+    const cv::Mat grey(size, size, CV_8UC3, cv::Scalar::all(128));
+    if (!warmUp([&] { (void)slowRole_.encode(grey); })) return;
     for (;;) {
       Mail mail;
       {
         std::unique_lock<std::mutex> lock(mutex_);
-        cv_.wait(lock, [this] { return stop_ || mailbox_.step >= 0; });
+        while (!stop_ && mailbox_.step < 0) {
+          // The window moves when the UAV departs (its arrival becomes known).
+          const std::size_t known = arrivals_.size();
+          const auto [from, until] = frameWindow(nextFrame_);
+          await(
+              lock, [&] { return mailbox_.step >= 0 || arrivals_.size() != known; }, from, until);
+        }
         if (stop_) return;
         mail = std::move(mailbox_);
         mailbox_ = Mail{};
+        nextFrame_ = mail.step + 1;
       }
       event(slowEvents_, "encode", mail.step, 0);
       const auto t0 = Clock::now();
@@ -457,7 +500,7 @@ class AsyncRun {
         lastSlowMs_ = ms;
         event(slowEvents_, "publish", mail.step, v);
       }
-      cv_.notify_all();
+      notifyAll();
     }
   }
 
@@ -466,6 +509,48 @@ class AsyncRun {
   bool waitFor(std::unique_lock<std::mutex>& lock, Pred ready) {
     cv_.wait(lock, [&] { return stop_ || ready(); });
     return !stop_;
+  }
+
+  // Every change another thread may wait for: the signal count for the spinners, then the
+  // condition variable for the sleepers (the mutex released).
+  void notifyAll() {
+    signal_.fetch_add(1, std::memory_order_release);
+    cv_.notify_all();
+  }
+
+  // Waits until `ready` or stop like waitFor, but between spinFrom and spinUntil it spins
+  // (yielding the core) instead of sleeping: a hand-off expected within a millisecond (the
+  // frame of a waypoint the UAV is reaching, the first VL_sf) then costs no wake-up of a
+  // sleeping thread, which on a loaded machine is worth more than the encode itself.
+  template <typename Pred>
+  bool await(std::unique_lock<std::mutex>& lock, Pred ready, Clock::time_point spinFrom,
+             Clock::time_point spinUntil) {
+    while (!stop_ && !ready()) {
+      const Clock::time_point now = Clock::now();
+      if (spinFrom == Clock::time_point::max()) {
+        cv_.wait(lock);  // no window: wait_until(max) would overflow the clock
+      } else if (now < spinFrom) {
+        cv_.wait_until(lock, spinFrom);
+      } else if (now < spinUntil) {
+        const std::uint64_t seen = signal_.load(std::memory_order_acquire);
+        lock.unlock();
+        while (signal_.load(std::memory_order_acquire) == seen && Clock::now() < spinUntil)
+          std::this_thread::yield();
+        lock.lock();
+      } else {
+        cv_.wait(lock);
+      }
+    }
+    return !stop_;
+  }
+
+  // When the frame of waypoint `step` is due (under the lock): at the start, or around the
+  // UAV's arrival there once it is known; never (block) while the UAV waits for a decision.
+  std::pair<Clock::time_point, Clock::time_point> frameWindow(int step) const {
+    if (step == 0) return {start_, start_ + kFirstSpin};
+    if (int(arrivals_.size()) < step) return {Clock::time_point::max(), Clock::time_point::max()};
+    const Clock::time_point a = arrivals_[std::size_t(step - 1)];
+    return {a - kSpinLead, a + kSpinTail};
   }
 
   void fastLoop() {
@@ -480,13 +565,23 @@ class AsyncRun {
     std::int64_t usedStep = 0;
     double passMs = 1.0;  // the estimate of one pass (a setContext included), updated as measured
     std::deque<double> recent;
+    const auto& sc = model_.config().slow;
+    if (!warmUp([&] {
+          fast_.setContext(nn::Mat<float>::Zero(sc.dim, sc.queries), 0);
+          (void)fast_.sample(tracker.features(), tracker.actions(), 0);
+        }))
+      return;
     for (int t = 0;;) {
       // Just in time: start when the remaining flight only just covers the passes.
       {
         std::unique_lock<std::mutex> lock(mutex_);
         fastAt_ = t;
         fastPhase_ = "waiting for its start";
-        if (!waitFor(lock, [&] { return buffer_.version() > 0 && int(arrivals_.size()) >= t; }))
+        // Step 0 waits for the first VL_sf: a hand-off worth spinning for.
+        const Clock::time_point spinUntil = t == 0 ? start_ + kFirstSpin : Clock::time_point();
+        if (!await(
+                lock, [&] { return buffer_.version() > 0 && int(arrivals_.size()) >= t; },
+                Clock::time_point(), spinUntil))
           return;
         if (t > 0) {
           const int passes = cfg_.fresh ? K - 1 : K;
@@ -505,13 +600,18 @@ class AsyncRun {
         fastPhase_ = "in its passes";
       }
       fast_.begin(tracker.features(), tracker.actions(), mixSeed(cfg_.seed, std::uint64_t(t)));
+      double fastMs = msBetween(d0, Clock::now());  // compute only: waits are not in it
       for (int k = 0; k < K; ++k) {
-        const auto p0 = Clock::now();
+        auto p0 = Clock::now();
         if (cfg_.fresh && k == K - 1) {
           std::unique_lock<std::mutex> lock(mutex_);
           event(fastEvents_, "wait", t, 0);
           fastPhase_ = "waiting for the waypoint's VL_sf";
-          if (!waitFor(lock, [&] { return publishedStep_ >= t; })) return;
+          const auto [from, until] = frameWindow(t);
+          if (!await(
+                  lock, [&] { return publishedStep_ >= t; }, from, until))
+            return;
+          p0 = Clock::now();
         }
         if (buffer_.readIfNewer(used, snap)) {
           fast_.setContext(snap.tokens, snap.version);
@@ -520,12 +620,15 @@ class AsyncRun {
           usedStep = snap.step;
         }
         fast_.pass();
-        recent.push_back(msBetween(p0, Clock::now()));
+        const double ms = msBetween(p0, Clock::now());
+        fastMs += ms;
+        recent.push_back(ms);
         if (recent.size() > 16) recent.pop_front();
         passMs = *std::max_element(recent.begin(), recent.end());
       }
+      const auto f0 = Clock::now();
       const fast::FastInference::Chunk c = fast_.finish();
-      const double fastMs = msBetween(d0, Clock::now());
+      fastMs += msBetween(f0, Clock::now());
       bool stopped = false;
       {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -541,7 +644,7 @@ class AsyncRun {
         event(fastEvents_, "commit", t, used);
         fastPhase_ = "committed";
       }
-      cv_.notify_all();
+      notifyAll();
       if (stopped) return;  // nothing to decide after a stop
       // Where the chunk takes the UAV when nothing is in its way (a collision ends the episode).
       for (sim::Action a : c.actions) {
@@ -566,12 +669,16 @@ class AsyncRun {
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;
-  Mail mailbox_;                                // latest wins
-  std::deque<ChunkAction> commits_;             // committed, not yet executed
-  std::vector<Clock::time_point> arrivals_;     // [t]: the arrival at waypoint t + 1
-  std::int64_t publishedStep_ = -1;             // the step of the newest VL_sf's frame
+  Mail mailbox_;                             // latest wins
+  std::deque<ChunkAction> commits_;          // committed, not yet executed
+  std::vector<Clock::time_point> arrivals_;  // [t]: the arrival at waypoint t + 1
+  std::int64_t publishedStep_ = -1;
+  int nextFrame_ = 0;  // the slow thread's: the step of the frame it expects next
+  int warm_ = 0;       // roles warmed up
+  bool started_ = false;
+  std::atomic<std::uint64_t> signal_{0};  // the step of the newest VL_sf's frame
   double lastSlowMs_ = 0;
-  int fastAt_ = 0;                    // for the watchdog's message
+  int fastAt_ = 0;  // for the watchdog's message
   const char* fastPhase_ = "starting";
   std::exception_ptr error_;
   std::vector<RunEvent> envEvents_, slowEvents_, fastEvents_;  // each its thread's

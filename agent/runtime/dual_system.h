@@ -50,7 +50,7 @@ struct DualSystemConfig {
   int sample_steps = 0;    // DDIM passes per decision, 0 = the model's K
   // async and virtual: wait for the VL_sf of the waypoint's own frame before the last pass.
   bool fresh = false;
-  double time_scale = 0.01;  // async: wall seconds per simulated second of flight
+  double time_scale = 0.01;                  // async: wall seconds per simulated second of flight
   double slow_ms = kDefaultSlowMs;           // virtual: declared, per frame
   double fast_pass_ms = kDefaultFastPassMs;  // virtual: declared, per denoising pass
   // The slow system sees a constant mid-grey frame instead of each rendered one (the blind

@@ -55,11 +55,18 @@ TEST_CASE("bench agent --quick gives every agent figure at both sizes", "[tools]
   for (const auto& result : doc["results"]) names.push_back(result["name"]);
   CHECK(names == std::vector<std::string>{"agent.frame_ms", "agent.text_ms", "agent.slow_ms",
                                           "agent.fast_ms", "agent.fast_cached_ms", "agent.text_ms",
-                                          "agent.slow_ms", "agent.fast_ms",
-                                          "agent.fast_cached_ms"});
+                                          "agent.slow_ms", "agent.fast_ms", "agent.fast_cached_ms",
+                                          "agent.lockstep_decision_ms", "agent.async_decision_ms",
+                                          "agent.async_decision_ms"});
   CHECK(doc["results"][0]["params"]["size"] == nlohmann::json::array({96, 96}));
   CHECK(doc["results"][1]["params"]["threads"] == 1);
   CHECK(doc["results"][1]["params"]["text_tokens"] == 119);
   CHECK(doc["results"][8]["params"]["fast_dim"] == 256);
   CHECK(doc["results"][8]["params"]["dit_blocks"] == 6);
+  // The runtime's figures: the shipped model over the bench's val_unseen episodes.
+  CHECK(doc["results"][9]["params"]["episodes"] == 3);
+  CHECK(doc["results"][10]["params"]["fresh"] == "no");
+  CHECK(doc["results"][11]["params"]["fresh"] == "yes");
+  CHECK(doc["results"][10]["params"]["time_scale"] == 0.01);
+  CHECK(doc["results"][9]["repeats"].get<int>() > 10);  // actions measured
 }

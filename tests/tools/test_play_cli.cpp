@@ -11,6 +11,7 @@
 #include "run_command.h"
 
 using fsd::test::countLines;
+using fsd::test::folderFiles;
 using fsd::test::runFsdvln;
 using fsd::test::slurp;
 using fsd::test::sourcePath;
@@ -126,7 +127,7 @@ TEST_CASE("world map --episode draws the episode's map, a bad index is one line"
 }
 
 TEST_CASE(
-    "play --mode async: the dump holds the event log; a policy without a slow system "
+    "play --mode async: the dump holds the event log, and a policy without a slow system "
     "refuses a mode",
     "[cli][gl]") {
   const fs::path out = tempPath("play-async");
@@ -177,4 +178,28 @@ TEST_CASE("play: Ctrl-C mid-flight joins the runtime's threads and leaves no dum
   for (const auto& e : fs::directory_iterator(out.parent_path()))
     CHECK(e.path().filename().string().find("." + out.filename().string() + ".partial") ==
           std::string::npos);
+}
+
+TEST_CASE("play --mode lockstep and --mode virtual reproduce their own dumps byte for byte",
+          "[cli][gl]") {
+  for (const char* mode : {"lockstep", "virtual"}) {
+    INFO(mode);
+    const fs::path a = tempPath(std::string("rep-a-") + mode),
+                   b = tempPath(std::string("rep-b-") + mode);
+    for (const fs::path& out : {a, b}) {
+      fs::remove_all(out);
+      const auto r = runFsdvln("play " + sourcePath("scenarios/figure4_fsd.json") + " --mode " +
+                               mode + " --seed 4 --quiet --out " + out.string());
+      INFO(r.err);
+      REQUIRE(r.exit_code == 0);
+    }
+    auto fa = folderFiles(a), fb = folderFiles(b);
+    REQUIRE(fa.count("timing.jsonl"));  // the measured times, the one file that differs
+    fa.erase("timing.jsonl");
+    fb.erase("timing.jsonl");
+    CHECK(fa.size() > 10);
+    CHECK(fa == fb);
+    fs::remove_all(a);
+    fs::remove_all(b);
+  }
 }

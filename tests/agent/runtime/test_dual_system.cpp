@@ -3,8 +3,8 @@
 // while the slow system is slow, fresh waits for the waypoint's own VL_sf, and every way out
 // (stop, collision, cancel) joins the threads. Tests tagged [threads] fly with blank frames (no
 // GL), so that the ThreadSanitizer build (label tsan) runs them without llvmpipe.
-#include <catch2/catch.hpp>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <chrono>
 #include <map>
 
@@ -58,8 +58,8 @@ std::shared_ptr<const model::FsdModel> shakenModel(int horizon = 1, double shake
   c.fast.freq_dim = 32;
   c.fast.history = 4;
   c.fast.horizon = horizon;
-  auto m = std::make_shared<model::FsdModel>(model::FsdModel::initialized(
-      c, instructions::Tokenizer::load(dataset() + "/vocab.json"), 4));
+  auto m = std::make_shared<model::FsdModel>(
+      model::FsdModel::initialized(c, instructions::Tokenizer::load(dataset() + "/vocab.json"), 4));
   Rng rng(9);
   for (const auto& np : m->net.params()) {
     auto& v = np.param->value;
@@ -80,10 +80,10 @@ RunResult fly(const DualSystemConfig& c, int index = 0, int horizon = 1, int max
   // H = 2: an untrained one.
   static std::map<int, std::shared_ptr<const model::FsdModel>> models;
   if (!models[horizon])
-    models[horizon] = horizon == 1 ? std::make_shared<const model::FsdModel>(model::FsdModel::load(
-                                         std::string(FSDVLN_SOURCE_DIR) +
-                                         "/models/fsd-default.safetensors"))
-                                   : shakenModel(horizon, 0.05);
+    models[horizon] = horizon == 1
+                          ? std::make_shared<const model::FsdModel>(model::FsdModel::load(
+                                std::string(FSDVLN_SOURCE_DIR) + "/models/fsd-default.safetensors"))
+                          : shakenModel(horizon, 0.05);
   const sim::ResolvedEpisode ep = episode(index, maxSteps);
   Environment env(worlds::loadWorld(ep.episode.world_path));
   return runDualSystem(env, models[horizon], ep, c, {}, onStep);
@@ -149,9 +149,10 @@ TEST_CASE("virtual with zero latencies is the lockstep run", "[gl][dual]") {
   }
 }
 
-TEST_CASE("virtual reproduces itself; decisions after step 0 use the previous waypoint's VL_sf "
-          "and cost the UAV nothing",
-          "[gl][dual]") {
+TEST_CASE(
+    "virtual reproduces itself, and decisions after step 0 use the previous waypoint's VL_sf "
+    "and cost the UAV nothing",
+    "[gl][dual]") {
   DualSystemConfig v = mode(DualMode::Virtual);
   v.slow_ms = 5;
   v.fast_pass_ms = 2;
@@ -232,8 +233,7 @@ TEST_CASE("async: a slow system ten times slower never stalls the fast loop", "[
   c.events = true;
   const auto t0 = std::chrono::steady_clock::now();
   const RunResult r = fly(c, 1, 1, 16);
-  const double secs =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   REQUIRE(r.steps.size() > 4);
   long long oldest = 0;
   double worst = 0;
@@ -279,3 +279,26 @@ TEST_CASE("async: a cancel mid-episode joins every thread and throws", "[threads
   CHECK(seen == 3);
 }
 
+TEST_CASE(
+    "async with blank frames flies lockstep's flight, to a stop or a collision alike, and "
+    "joins its threads at either end",
+    "[threads][dual]") {
+  // Every VL_sf of a grey frame is the same, so staleness changes nothing: the async flight is
+  // the lockstep one, whatever the thread timing.
+  std::map<std::string, int> ends;
+  for (int index = 0; index < 6; ++index) {
+    const RunResult l = fly(mode(DualMode::Lockstep, true), index, 1, 30);
+    const RunResult a = fly(mode(DualMode::Async, true), index, 1, 30);
+    INFO(index);
+    REQUIRE(a.steps.size() == l.steps.size());
+    for (std::size_t i = 0; i < l.steps.size(); ++i) {
+      CHECK(a.steps[i].action == l.steps[i].action);
+      CHECK(a.steps[i].position.x == l.steps[i].position.x);
+    }
+    CHECK(a.reason == l.reason);
+    const char* word = sim::toString(a.reason);
+    ++ends[word ? word : "none"];
+  }
+  CHECK(ends["collision"] > 0);
+  CHECK(ends["collision"] < 6);
+}

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 
+#include "agent/model/config_json.h"
 #include "agent/train/accuracy.h"
 #include "agent/train/frames.h"
 #include "agent/train/trainer.h"
@@ -285,4 +287,70 @@ TEST_CASE("trainable policies by name") {
   CHECK_THROWS_WITH(train::requireTrainer("cma"), "no trainable policy 'cma' (registered: fsd)");
   CHECK_THROWS_WITH(train::registerTrainer("fsd", train::trainModel),
                     "trainer 'fsd' registered twice");
+}
+
+TEST_CASE(
+    "staleness-aware stage 2 from --init: the model's sizes and statistics, its slow "
+    "system untouched, another fast system than the same fine-tune on fresh VL_sf [gl]") {
+  train::TrainConfig config = *train::preset("tiny");
+  config.episodes = 0;
+  config.stage1.steps = 8;
+  config.stage2.steps = 0;
+  const train::TrainData data = forkData(config.model.slow.max_text_tokens);
+  fsd::test::TempDir dir("stale");
+  train::TrainOptions o;
+  o.run_dir = dir / "base";
+  train::TrainResult base = train::trainModel(data, config, o);
+  REQUIRE(base.finished);
+  const std::string baseFile = dir / "base/model.safetensors";
+
+  train::TrainConfig tune = *train::preset("default");  // other sizes: --init replaces them
+  tune.episodes = 0;
+  tune.stage1.steps = 0;
+  tune.stage2 = {8, 3, 3, 1e-3, 2, 1e-5, 1.0};
+  tune = train::withInit(tune, baseFile);
+  CHECK(fsd::agent::model::configToJson(tune.model) ==
+        fsd::agent::model::configToJson(base.model.config()));
+  o.run_dir = dir / "fresh";
+  train::TrainResult fresh = train::trainModel(data, tune, o);
+  tune.stage2_stale_rate = 1;
+  o.run_dir = dir / "stale";
+  train::TrainResult stale = train::trainModel(data, tune, o);
+  REQUIRE(fresh.finished);
+  REQUIRE(stale.finished);
+  CHECK(stale.model.normalization.action.mean == base.model.normalization.action.mean);
+  const auto a = stale.model.net.params(), b = fresh.model.net.params(),
+             c = base.model.net.params();
+  bool fastDiffers = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i].name.rfind("slow.", 0) == 0) {
+      INFO(a[i].name);
+      CHECK(a[i].param->value == c[i].param->value);
+    } else if (a[i].param->value != b[i].param->value) {
+      fastDiffers = true;
+    }
+  }
+  CHECK(fastDiffers);
+  // The provenance names the model it started from and the staleness.
+  const auto prov = nlohmann::json::parse(stale.model.provenance);
+  CHECK(prov["init"] == baseFile);
+  CHECK(prov["init_sha256"].get<std::string>().size() == 64);
+  CHECK(prov["stage2_stale_rate"] == 1.0);
+  // Its config says so, and reads back.
+  const std::string text = train::trainConfigJson(tune);
+  CHECK(text.find("\"stage2_stale_rate\"") != std::string::npos);
+  CHECK(train::trainConfigJson(train::parseTrainConfig(text, "c.json")) == text);
+  CHECK(train::trainConfigJson(*train::preset("default")).find("stale") == std::string::npos);
+  // A config whose /model differs from the model's is refused.
+  train::TrainConfig wrong = tune;
+  wrong.model.fast.dim *= 2;
+  o.run_dir = dir / "wrong";
+  CHECK_THROWS_WITH(train::trainModel(data, wrong, o),
+                    Catch::Contains("differs from the config of"));
+  const std::string head = R"({"schema": "fsdvln.train_config/1", )";
+  CHECK_THROWS_WITH(
+      train::parseTrainConfig(head + R"("stage2_stale_rate": 2})", "c.json"),
+      Catch::Contains("/stage2_stale_rate: expected a number from 0.0 to 1.0, got 2"));
+  CHECK_THROWS_WITH(train::parseTrainConfig(head + R"("stage2_stale_steps": 0})", "c.json"),
+                    Catch::Contains("/stage2_stale_steps: expected an integer from 1 to 64"));
 }
