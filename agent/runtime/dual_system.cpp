@@ -133,7 +133,6 @@ struct ChunkAction {
   std::uint64_t version = 0;   // the VL_sf version behind it
   std::int64_t vlsf_step = 0;  // the step of that VL_sf's frame
   double commit = 0;           // when it was committed (simulated s, or wall ms in async)
-  double decision_ms = 0;      // measured compute of its decision (the chunk's first action)
   double slow_ms = 0, fast_ms = 0;
   bool first = false;  // the chunk's first action: where a decision was made
 };
@@ -247,7 +246,7 @@ RunResult runSequential(Environment& env, const model::FsdModel& model,
       const double fastMs = msBetween(f0, Clock::now());
       fastFree = tau;
       for (std::size_t h = 0; h < c.actions.size(); ++h) {
-        ChunkAction a{c.actions[h], used, usedStep, tau, 0, 0, 0, h == 0};
+        ChunkAction a{c.actions[h], used, usedStep, tau, 0, 0, h == 0};
         if (h == 0) {
           a.slow_ms = slowMs;
           a.fast_ms = fastMs;
@@ -634,7 +633,7 @@ class AsyncRun {
         std::lock_guard<std::mutex> lock(mutex_);
         const double at = nowMs();
         for (std::size_t h = 0; h < c.actions.size(); ++h) {
-          ChunkAction a{c.actions[h], used, usedStep, at, 0, slowMs, fastMs, h == 0};
+          ChunkAction a{c.actions[h], used, usedStep, at, slowMs, fastMs, h == 0};
           commits_.push_back(a);
           if (c.actions[h] == sim::Action::Stop) {
             stopped = true;
