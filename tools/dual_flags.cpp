@@ -32,10 +32,13 @@ std::optional<agent::DualSystemConfig> dualConfig(const DualFlags& f) {
   c.fresh = f.fresh;
   c.slow_ms = f.slow_ms;
   c.fast_pass_ms = f.fast_pass_ms;
-  asFlagError("--mode", [&] {
-    agent::checkDualSystemConfig(c);
-    return 0;
-  });
+  fieldsAsFlags({{"dual-system runtime: time_scale", "--time-scale"},
+                 {"dual-system runtime: slow_ms", "--slow-ms"},
+                 {"dual-system runtime: fast_pass_ms", "--fast-pass-ms"}},
+                [&] {
+                  agent::checkDualSystemConfig(c);
+                  return 0;
+                });
   return c;
 }
 

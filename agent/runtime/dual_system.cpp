@@ -42,7 +42,7 @@ void checkDualSystemConfig(const DualSystemConfig& c) {
     if (!std::isfinite(v) || v > hi || (openLow ? v <= lo : v < lo))
       throw Error(std::string("dual-system runtime: ") + field + ": expected a number " +
                   (openLow ? "above " : "from ") + fixed(lo, 0) + " to " + fixed(hi, 0) + ", got " +
-                  fixed(v, 6));
+                  format("%g", v));
   };
   range("time_scale", c.time_scale, 0, 100, true);
   range("slow_ms", c.slow_ms, 0, 100000, false);

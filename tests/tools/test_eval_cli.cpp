@@ -106,7 +106,7 @@ TEST_CASE("eval: bad flags exit 2, bad inputs exit 1, and nothing is written", "
       {data() + " --policy oracle --mode fast", 2, "--mode"},
       {data() + " --policy oracle --mode async --time-scale 0", 2, "--time-scale"},
       {data() + " --policy oracle --mode virtual --slow-ms -1", 2,
-       "--mode: dual-system runtime: slow_ms"},
+       "--slow-ms: expected a number from 0 to 100000, got -1"},
   };
   for (const Case& c : cases) {
     const auto r = runFsdvln("eval " + c.args + " --out " + out);
