@@ -5,13 +5,6 @@
 
 namespace fsd::nn {
 
-namespace {
-template <typename T>
-void fillUniform(RMat<T>& m, Rng& rng, double bound) {
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = T(rng.uniform(-bound, bound));
-}
-}  // namespace
-
 // ---------------------------------------------------------------- Linear
 
 template <typename T>

@@ -17,6 +17,7 @@
 #include "agent/nn/loss.h"
 #include "agent/nn/optim.h"
 #include "agent/nn/param.h"
+#include "agent/nn/recurrent.h"
 #include "agent/nn/safetensors.h"
 #include "agent/nn/sequence.h"
 #include "agent/nn/tensor.h"

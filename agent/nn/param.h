@@ -33,6 +33,12 @@ struct Parameter {
   auto vec() const { return value.col(0); }
 };
 
+// Every entry U(-bound, bound), in storage order: PyTorch's default initialisers.
+template <typename T>
+void fillUniform(RMat<T>& m, Rng& rng, double bound) {
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = T(rng.uniform(-bound, bound));
+}
+
 template <typename T>
 struct NamedParam {
   std::string name;

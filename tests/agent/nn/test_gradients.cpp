@@ -260,3 +260,62 @@ TEST_CASE("Whole DiT stack gradients: adaLN, cross- and self-attention, MLP, fin
   gc.check("context", ctx, g.dcontext);
   gc.checkParams();
 }
+
+TEST_CASE("LSTM gradients through time: inputs, start state, final state and every weight",
+          "[nn][grad]") {
+  Rng rng(21);
+  Lstm<double> lstm(3, 4);
+  lstm.init(rng);
+  const int B = 2, L = 4;
+  std::vector<M> xs;
+  for (int t = 0; t < L; ++t) xs.push_back(randomMat(rng, 3, B));
+  Lstm<double>::State start{randomMat(rng, 4, B, 0.5), randomMat(rng, 4, B, 0.5)};
+  ParamList<double> params;
+  lstm.addParams("lstm", params);
+  // The output: every step's h, then the final c (so that dlast.c is exercised too).
+  Lstm<double>::Grads g;
+  const auto forward = [&] {
+    const std::vector<M> hs = lstm.forward(xs, start);
+    M y(4, B * (L + 1));
+    for (int t = 0; t < L; ++t) y.middleCols(t * B, B) = hs[std::size_t(t)];
+    // c of the last step, recomputed by stepping: forward() returns only the outputs.
+    Lstm<double>::State s = start;
+    for (const M& x : xs) lstm.step(x, s);
+    y.rightCols(B) = s.c;
+    return y;
+  };
+  const auto backward = [&](const M& dy) {
+    std::vector<M> dhs;
+    for (int t = 0; t < L; ++t) dhs.push_back(dy.middleCols(t * B, B));
+    g = lstm.backward(dhs, {M::Zero(4, B), dy.rightCols(B)});
+  };
+  GradCheck gc(forward, backward, params);
+  gc.run();
+  for (int t = 0; t < L; ++t)
+    gc.check("x" + std::to_string(t), xs[std::size_t(t)], g.dxs[std::size_t(t)]);
+  gc.check("h0", start.h, g.dstart.h);
+  gc.check("c0", start.c, g.dstart.c);
+  gc.checkParams();
+}
+
+TEST_CASE("LSTM: step() is forward() one step at a time, with PyTorch's names and shapes", "[nn]") {
+  Rng rng(3);
+  Lstm<float> lstm(5, 6);
+  lstm.init(rng);
+  std::vector<Mat<float>> xs;
+  for (int t = 0; t < 3; ++t) xs.push_back(Mat<float>::Random(5, 2));
+  const auto hs = lstm.forward(xs, lstm.zeroState(2));
+  auto s = lstm.zeroState(2);
+  for (int t = 0; t < 3; ++t) {
+    lstm.step(xs[std::size_t(t)], s);
+    CHECK((s.h - hs[std::size_t(t)]).cwiseAbs().maxCoeff() == 0.0f);
+  }
+  ParamList<float> params;
+  lstm.addParams("enc", params);
+  REQUIRE(params.size() == 4);
+  CHECK(params[0].name == "enc.weight_ih");
+  CHECK(params[0].param->shape == std::vector<std::int64_t>{24, 5});
+  CHECK(params[1].param->shape == std::vector<std::int64_t>{24, 6});
+  CHECK(params[3].name == "enc.bias_hh");
+  CHECK_THROWS_AS(lstm.forward({Mat<float>::Zero(4, 2)}, lstm.zeroState(2)), std::invalid_argument);
+}
