@@ -83,10 +83,15 @@ bool matchesAny(const std::vector<std::string>& patterns, const std::string& rel
   return false;
 }
 
+// A folder some pattern's file lies in: `rel` matches the part of a pattern before one of its
+// slashes ("dumps/00012" is a folder of "dumps/*/frames/*.png").
 bool isFolderOfAny(const std::vector<std::string>& patterns, const std::string& rel) {
-  const std::string prefix = rel + "/";
   for (const std::string& p : patterns) {
-    if (p.compare(0, prefix.size(), prefix) == 0) return true;
+    for (std::size_t slash = p.find('/'); slash != std::string::npos;
+         slash = p.find('/', slash + 1)) {
+      if (::fnmatch(p.substr(0, slash).c_str(), rel.c_str(), FNM_PATHNAME | FNM_PERIOD) == 0)
+        return true;
+    }
   }
   return false;
 }

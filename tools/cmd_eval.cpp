@@ -55,6 +55,10 @@ void setupEval(CLI::App& parent) {
   cmd->add_flag("--force", c.force,
                 "replace an earlier evaluation in --out, and start an unfinished one over");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  cmd->add_option("--dumps", c.dumps,
+                  "also the run dumps (frames, depth, trajectory, map, montage) of the first N "
+                  "episodes, in OUT/dumps/NNNNN/")
+      ->check(fsd::tools::integerFrom(0, 100000000));
   fsd::tools::addDualFlags(cmd, args->dual, "lockstep");
   cmd->callback([args] {
     fsd::agent::eval::EvalConfig config = args->config;

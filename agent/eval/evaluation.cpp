@@ -20,6 +20,7 @@
 #include "agent/model/fsd_model.h"
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
+#include "agent/runtime/run_recorder.h"
 #include "core/files.h"
 #include "core/json_reader.h"
 #include "core/parallel.h"
@@ -214,10 +215,16 @@ const char* reasonKey(sim::EndReason r) {
 }  // namespace
 
 const FolderKind& evaluationKind() {
-  static const FolderKind kind{"an evaluation",
-                               "summary.json",
-                               kSummarySchema,
-                               {"episodes.jsonl", "summary.md", "timing.jsonl"}};
+  static const FolderKind kind = [] {
+    FolderKind k{"an evaluation",
+                 "summary.json",
+                 kSummarySchema,
+                 {"episodes.jsonl", "summary.md", "timing.jsonl"}};
+    // --dumps: a run dump per dumped episode, whatever a run dump holds.
+    k.contents.push_back("dumps/*/trajectory.json");
+    for (const std::string& c : runDumpKind().contents) k.contents.push_back("dumps/*/" + c);
+    return k;
+  }();
   return kind;
 }
 
@@ -243,6 +250,9 @@ EvalReport evaluate(const EvalConfig& config,
                     const std::function<void(const EvalProgress&)>& progress) {
   if (config.threads < 1) {
     throw Error("threads: expected at least 1, got " + std::to_string(config.threads));
+  }
+  if (config.dumps < 0) {
+    throw Error("dumps: expected 0 or more episodes, got " + std::to_string(config.dumps));
   }
   if (config.limit && *config.limit < 1) {
     throw Error("limit: expected at least 1 episode, got " + std::to_string(*config.limit));
@@ -345,10 +355,20 @@ EvalReport evaluate(const EvalConfig& config,
     results[static_cast<std::size_t>(index)] = std::move(result);
   }
   std::vector<long long> pending;
+  long long redumps = 0;  // journaled episodes flown again for their dumps only
+  std::vector<char> journaled(static_cast<std::size_t>(count), 0);
+  for (long long i = 0; i < count; ++i) journaled[std::size_t(i)] = results[std::size_t(i)] ? 1 : 0;
   for (long long i = 0; i < count; ++i) {
-    if (!results[static_cast<std::size_t>(i)]) pending.push_back(i);
+    if (!journaled[std::size_t(i)]) {
+      pending.push_back(i);
+    } else if (i < config.dumps) {
+      pending.push_back(i);
+      ++redumps;
+    }
   }
-  const long long resumed = count - static_cast<long long>(pending.size());
+  const long long resumed = count - static_cast<long long>(pending.size()) + redumps;
+  const fs::path dumpsDir = fs::path(folder.staging()) / "dumps";
+  if (config.dumps > 0) fs::create_directories(dumpsDir);
 
   std::mutex mutex;  // the journal and the results
   std::atomic<long long> doneNow{0}, successCount{successes};
@@ -382,19 +402,32 @@ EvalReport evaluate(const EvalConfig& config,
     }
     const sim::ResolvedEpisode run = sim::resolveEpisode(episode, {});
     std::unique_ptr<Policy> policy;
+    std::optional<RunRecorder> recorder;
+    if (index < config.dumps) {
+      RecorderConfig rc;
+      rc.convention = config.convention;
+      rc.depth_max_range_m = config.environment.camera.max_range;
+      recorder.emplace((dumpsDir / fsd::format("%05lld", index)).string(), rc);
+    }
+    const RunNeeds needs = recorder ? recorder->needs() : RunNeeds{};
+    std::function<void(const StepView&)> onStep;
+    if (recorder) onStep = [&](const StepView& v) { recorder->onStep(v); };
     const auto t0 = std::chrono::steady_clock::now();
     RunResult flown;
     if (dual) {
       DualSystemConfig dc = dualConfig;
       dc.seed = mixSeed(config.seed, static_cast<std::uint64_t>(index));
-      flown = runDualSystem(*env, base.model, run, dc);
+      flown = runDualSystem(*env, base.model, run, dc, needs, onStep);
     } else {
       policy = makePolicy(config.policy, optionsFor(index));
       if (config.blank_frames) {
         policy = std::make_unique<BlankFramesPolicy>(std::move(policy), config.environment.camera);
       }
-      flown = runEpisode(*env, *policy, run);
+      flown = runEpisode(*env, *policy, run, needs, onStep);
     }
+    if (recorder) recorder->finish(flown, run, env->world());
+    // Journaled by an earlier run: only its dump was missing.
+    if (journaled[static_cast<std::size_t>(index)]) return;
     const double wallMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const auto input = sim::metricsInput(run);
@@ -527,6 +560,7 @@ EvalReport evaluate(const EvalConfig& config,
   summary["sample_steps"] = config.sample_steps;
   summary["convention"] = sim::toString(config.convention);
   if (dual) summary["mode"] = modeJson();
+  if (config.dumps > 0) summary["dumps"] = std::min(config.dumps, count);
   summary["metrics"] = sim::aggregateToJson(out.aggregate);
   Json ci;
   ci["method"] = "wilson";

@@ -40,6 +40,10 @@ struct EvalConfig {
   // its sample_steps and blank_frames: the fields above); none: lockstep. Any other policy
   // refuses a mode other than lockstep.
   std::optional<DualSystemConfig> dual;
+  // The run dumps (agent/runtime/run_recorder.h: frames, depth, trajectory, top-down map,
+  // montage, metrics) of the first N episodes, into OUT/dumps/NNNNN/ (the episode's index); a
+  // resumed run flies those of its journaled episodes again for their dumps.
+  long long dumps = 0;
   std::string out;                // the output folder
   bool force = false;             // replace an earlier evaluation, or start an unfinished one over
   EnvironmentConfig environment;  // the simulator and the run camera (defaults)

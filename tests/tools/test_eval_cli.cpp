@@ -104,6 +104,7 @@ TEST_CASE("eval: bad flags exit 2, bad inputs exit 1, and nothing is written", "
       {data() + " --policy oracle --mode async", 1,
        "mode: async is the dual-system runtime's, for policy fsd"},
       {data() + " --policy oracle --mode fast", 2, "--mode"},
+      {data() + " --policy oracle --dumps -1", 2, "--dumps"},
       {data() + " --policy oracle --mode async --time-scale 0", 2, "--time-scale"},
       {data() + " --policy oracle --mode virtual --slow-ms -1", 2,
        "--slow-ms: expected a number from 0 to 100000, got -1"},

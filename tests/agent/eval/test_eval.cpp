@@ -429,3 +429,41 @@ TEST_CASE("fsd: the same bytes with 1 and 2 threads, with frames and with blank 
   for (const auto& t : linesOf(dir / "frames1/timing.jsonl")) CHECK(t["decision_ms"].is_number());
   CHECK(slurp(dir / "frames1/episodes.jsonl").find("_ms") == std::string::npos);
 }
+
+TEST_CASE(
+    "eval dumps: the run dumps of the first N episodes, the same results, and a resumed run "
+    "flies its journaled ones again for theirs",
+    "[eval][gl]") {
+  TempDir dir("eval-dumps");
+  EvalConfig plain = oracleConfig(dir / "plain");
+  plain.limit = 4;
+  evaluate(plain);
+  EvalConfig c = oracleConfig(dir / "out");
+  c.limit = 4;
+  c.dumps = 2;
+  c.threads = 2;
+  c.after_journaled = [](long long index) {
+    if (index >= 1) throw Error("interrupted");
+  };
+  CHECK(errorOf([&] { evaluate(c); }) == "interrupted");
+  c.after_journaled = {};
+  evaluate(c);
+  CHECK(slurp(dir / "out/episodes.jsonl") == slurp(dir / "plain/episodes.jsonl"));
+  for (const char* d : {"00000", "00001"}) {
+    INFO(d);
+    const fs::path dump = fs::path(dir / "out/dumps") / d;
+    CHECK(fs::exists(dump / "trajectory.json"));
+    CHECK(fs::exists(dump / "montage.png"));
+    CHECK(fs::exists(dump / "topdown.png"));
+    CHECK(fs::exists(dump / "frames/0000.png"));
+    CHECK(fs::exists(dump / "metrics.json"));
+  }
+  CHECK_FALSE(fs::exists(dir / "out/dumps/00002"));
+  CHECK(summaryOf(dir / "out")["dumps"] == 2);
+  // --force replaces an evaluation with dumps: they are its files.
+  c.force = true;
+  c.dumps = 1;
+  evaluate(c);
+  CHECK(fs::exists(dir / "out/dumps/00000/trajectory.json"));
+  CHECK_FALSE(fs::exists(dir / "out/dumps/00001"));
+}
