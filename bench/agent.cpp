@@ -24,6 +24,7 @@
 #include "agent/runtime/environment.h"
 #include "bench/suite.h"
 #include "core/random.h"
+#include "core/stats.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
 #include "sim/episode.h"
@@ -196,18 +197,12 @@ void benchRuntime(const BenchOptions& options, std::vector<BenchResult>& out) {
       ci.seed = mixSeed(0, i);
       const agent::RunResult r =
           agent::runDualSystem(*env, model, sim::resolveEpisode(episodes[i], {}), ci);
-      for (const agent::StepTiming& t : r.timing) {
-        const sim::StepRecord& rec = r.steps[std::size_t(t.step)];
-        perAction.push_back(c.mode == agent::DualMode::Async ? rec.decision_ms.value_or(0)
-                                                             : t.decision_ms.value_or(0));
-      }
+      const std::vector<double> ms = agent::measuredDecisionMs(r, c.mode);
+      perAction.insert(perAction.end(), ms.begin(), ms.end());
     }
     double sum = 0;
     for (double x : perAction) sum += x;
-    std::vector<double> sorted = perAction;
-    std::sort(sorted.begin(), sorted.end());
-    const double p95 =
-        sorted.empty() ? 0 : sorted[std::min(sorted.size() - 1, std::size_t(0.95 * sorted.size()))];
+    const double p95 = nearestRankQuantile(perAction, 0.95);
     std::vector<BenchParam> params = {param("statistic", "mean per action"),
                                       param("median", median(perAction)),
                                       param("p95", p95),

@@ -12,7 +12,7 @@
 
 namespace fsd::agent::eval {
 
-inline constexpr int kBlankFrameLevel = 128;  // every channel of every pixel
+using agent::kBlankFrameLevel;  // the runtime's: the same grey in both ways of blanking
 
 class BlankFramesPolicy : public Policy {
  public:

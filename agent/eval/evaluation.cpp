@@ -475,11 +475,8 @@ EvalReport evaluate(const EvalConfig& config,
           fastPer.push_back(sim::roundForFile(*t.fast_ms, 1e-3));
           slowPer.push_back(sim::roundForFile(t.slow_ms.value_or(0), 1e-3));
         }
-        // async: the records' decision_ms is the measured latency; otherwise the measured
-        // compute time of lockstep's "slow update, then fast system" or of virtual's roles.
-        const sim::StepRecord& r = flown.steps[std::size_t(t.step)];
-        const double ms = dualConfig.mode == DualMode::Async ? r.decision_ms.value_or(0)
-                                                             : t.decision_ms.value_or(0);
+      }
+      for (double ms : measuredDecisionMs(flown, dualConfig.mode)) {
         per.push_back(sim::roundForFile(ms, 1e-3));
         total += ms;
       }

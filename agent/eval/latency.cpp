@@ -14,6 +14,7 @@
 #include "core/json_reader.h"
 #include "core/sha256.h"
 #include "core/staging.h"
+#include "core/stats.h"
 #include "core/table.h"
 #include "core/text.h"
 
@@ -35,14 +36,6 @@ struct Stats {
   double mean = 0, median = 0, p95 = 0;
 };
 
-// Nearest rank: the smallest value with at least q of the values at or below it.
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t rank = std::size_t(std::ceil(q * double(v.size())));
-  return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
-}
-
 Stats stats(const std::vector<double>& v) {
   Stats s;
   s.n = v.size();
@@ -50,8 +43,8 @@ Stats stats(const std::vector<double>& v) {
   double sum = 0;
   for (double x : v) sum += x;
   s.mean = sum / double(v.size());
-  s.median = quantile(v, 0.5);
-  s.p95 = quantile(v, 0.95);
+  s.median = nearestRankQuantile(v, 0.5);
+  s.p95 = nearestRankQuantile(v, 0.95);
   return s;
 }
 
@@ -175,8 +168,8 @@ LatencyReport latencyTables(const LatencyConfig& config,
       for (std::size_t i = 0; i < a.pipeline_ms.size(); ++i)
         slow.push_back(a.pipeline_ms[i] - a.fast_ms[i]);
       const int K = model::FsdModel::load(config.model).config().fast.diffusion.sample_steps;
-      declaredSlow = quantile(slow, 0.5);
-      declaredPass = quantile(a.fast_ms, 0.5) / double(K);
+      declaredSlow = nearestRankQuantile(slow, 0.5);
+      declaredPass = nearestRankQuantile(a.fast_ms, 0.5) / double(K);
       m.config.slow_ms = declaredSlow;
       m.config.fast_pass_ms = declaredPass;
     }

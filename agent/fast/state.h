@@ -30,6 +30,11 @@ struct UavPose {
   double yaw_rad = 0;     // counter-clockwise from +x
   double altitude_m = 0;  // above the ground plane
 };
+// The pose of a step record (yaw in degrees; altitude above the ground plane z = 0, as the
+// records give it).
+inline UavPose uavPose(const worlds::Vec3& position, double yaw_deg) {
+  return {position, worlds::degToRad(yaw_deg), position.z};
+}
 
 // Follows one episode: reset at the start pose, then update after every executed action with
 // the pose it reached.

@@ -61,20 +61,20 @@ double msBetween(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-fast::UavPose uavPose(const worlds::Vec3& position, double yaw_deg) {
-  // Altitude above the ground plane z = 0 (DESIGN.md), as the step records give it.
-  return {position, worlds::degToRad(yaw_deg), position.z};
-}
-
 // What the slow system needs of an episode and does to a frame, in every mode.
 class SlowRole {
  public:
   SlowRole(const model::FsdModel& model, const std::string& instruction, bool blank)
       : model_(model), text_(model.net.slow.encodeText(model.tokenize(instruction))) {
     const int s = model.config().slow.image_size;
-    if (blank) grey_ = cv::Mat(s, s, CV_8UC3, cv::Scalar::all(128));
+    if (blank) grey_ = cv::Mat(s, s, CV_8UC3, cv::Scalar::all(kBlankFrameLevel));
   }
   bool blank() const { return !grey_.empty(); }
+  // One encode of a grey frame: the warm-up of AsyncRun.
+  void warmUp() const {
+    const int s = model_.config().slow.image_size;
+    (void)encode(grey_.empty() ? cv::Mat(s, s, CV_8UC3, cv::Scalar::all(kBlankFrameLevel)) : grey_);
+  }
   // The frame is the model's camera's (image_size square); ignored with blank frames.
   nn::Mat<float> encode(const cv::Mat& frame) const {
     const cv::Mat& m = grey_.empty() ? frame : grey_;
@@ -151,7 +151,7 @@ RunResult runSequential(Environment& env, const model::FsdModel& model,
   fast::FastInference fast = model.fastInference(cfg.sample_steps);
   const int K = int(fast.steps().size());
   fast::ProgressTracker tracker;
-  tracker.reset(uavPose(episode.episode.start.position, episode.episode.start.yaw_deg));
+  tracker.reset(fast::uavPose(episode.episode.start.position, episode.episode.start.yaw_deg));
 
   // The slow system on the simulated clock: one frame at a time, the newest waiting frame next.
   struct Publication {
@@ -272,7 +272,7 @@ RunResult runSequential(Environment& env, const model::FsdModel& model,
     next.decision_ms = lockstep ? measured : hover * 1000;
     result.timing.push_back({next.step, measured, a.slow_ms,
                              a.first ? std::optional<double>(a.fast_ms) : std::nullopt});
-    tracker.update(a.action, uavPose(next.position, next.yaw_deg));
+    tracker.update(a.action, fast::uavPose(next.position, next.yaw_deg));
     result.steps.push_back(std::move(next));
   }
   result.reason = simulator.last().reason;
@@ -467,9 +467,7 @@ class AsyncRun {
   }
 
   void slowLoop() {
-    const int size = model_.config().slow.image_size;
-    const cv::Mat grey(size, size, CV_8UC3, cv::Scalar::all(128));
-    if (!warmUp([&] { (void)slowRole_.encode(grey); })) return;
+    if (!warmUp([&] { slowRole_.warmUp(); })) return;
     for (;;) {
       Mail mail;
       {
@@ -557,7 +555,7 @@ class AsyncRun {
     fast::ProgressTracker tracker;
     worlds::Vec3 position = episode_.episode.start.position;
     double yaw = episode_.episode.start.yaw_deg;
-    tracker.reset(uavPose(position, yaw));
+    tracker.reset(fast::uavPose(position, yaw));
     const int K = int(fast_.steps().size());
     slow::VlsfSnapshot snap;
     std::uint64_t used = 0;
@@ -650,7 +648,7 @@ class AsyncRun {
         const sim::PlannedMove m = sim::planMove(simConfig, position, yaw, a);
         position = m.position;
         yaw = m.yaw_deg;
-        tracker.update(a, uavPose(position, yaw));
+        tracker.update(a, fast::uavPose(position, yaw));
       }
       t += int(c.actions.size());
     }
@@ -684,6 +682,15 @@ class AsyncRun {
 };
 
 }  // namespace
+
+std::vector<double> measuredDecisionMs(const RunResult& run, DualMode mode) {
+  std::vector<double> out;
+  for (const StepTiming& t : run.timing) {
+    const sim::StepRecord& r = run.steps[std::size_t(t.step)];
+    out.push_back(mode == DualMode::Async ? r.decision_ms.value_or(0) : t.decision_ms.value_or(0));
+  }
+  return out;
+}
 
 RunResult runDualSystem(Environment& env, std::shared_ptr<const model::FsdModel> model,
                         const sim::ResolvedEpisode& episode, const DualSystemConfig& config,

@@ -25,6 +25,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "agent/runtime/episode_runner.h"
 
@@ -77,5 +78,11 @@ RunResult runDualSystem(Environment& env, std::shared_ptr<const model::FsdModel>
                         const sim::ResolvedEpisode& episode, const DualSystemConfig& config,
                         const RunNeeds& needs = {},
                         const std::function<void(const StepView&)>& on_step = {});
+
+// The measured decision latency of each action of a run of `mode`, in step order: async's from
+// the records (the wall time the UAV waited), lockstep's and virtual's from the timing (the
+// compute of that waypoint's slow update and fast system; virtual's records hold the declared
+// schedule instead).
+std::vector<double> measuredDecisionMs(const RunResult& run, DualMode mode);
 
 }  // namespace fsd::agent

@@ -9,15 +9,6 @@
 
 namespace fsd::agent {
 
-namespace {
-
-fast::UavPose uavPose(const worlds::Vec3& position, double yaw_deg) {
-  // Altitude above the ground plane z = 0 (DESIGN.md), as the step records give it.
-  return {position, worlds::degToRad(yaw_deg), position.z};
-}
-
-}  // namespace
-
 FsdPolicy::FsdPolicy(std::shared_ptr<const model::FsdModel> model, std::uint64_t seed,
                      int sampleSteps)
     : model_(std::move(model)), seed_(seed), fast_(model_->fastInference(sampleSteps)) {}
@@ -32,7 +23,7 @@ void FsdPolicy::reset(const PolicyContext& context) {
   text_ = model_->net.slow.encodeText(model_->tokenize(context.instruction));
   const slow::Config& sc = model_->config().slow;
   buffer_ = std::make_unique<slow::VlsfBuffer>(sc.dim, sc.queries);
-  tracker_.reset(uavPose(context.start.position, context.start.yaw_deg));
+  tracker_.reset(fast::uavPose(context.start.position, context.start.yaw_deg));
   chunk_.clear();
   version_ = 0;
 }
@@ -41,7 +32,7 @@ std::optional<sim::Action> FsdPolicy::act(const Observation& obs) {
   if (!buffer_) throw std::logic_error("FsdPolicy::act before reset");
   const sim::StepRecord& r = *obs.record;
   // The runner asks at every waypoint in order, so the record's action is the one executed last.
-  if (r.step > 0) tracker_.update(*r.action, uavPose(r.position, r.yaw_deg));
+  if (r.step > 0) tracker_.update(*r.action, fast::uavPose(r.position, r.yaw_deg));
   if (r.step != int(tracker_.actions().size()))
     throw std::logic_error("FsdPolicy::act: step " + std::to_string(r.step) + " after " +
                            std::to_string(tracker_.actions().size()) + " actions");

@@ -43,6 +43,10 @@ struct PolicyContext {
 // The context of an episode as a run plays it.
 PolicyContext policyContext(const sim::ResolvedEpisode& episode);
 
+// The grey of a blanked frame (every channel of every pixel): what a policy sees with
+// --blank-frames (agent/eval) and the dual-system runtime's slow system with blank_frames.
+inline constexpr int kBlankFrameLevel = 128;
+
 // What a policy sees at each step; images only when it asked for them.
 struct Observation {
   const sim::StepRecord* record = nullptr;  // the current waypoint (step 0: the start)
