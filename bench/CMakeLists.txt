@@ -5,7 +5,7 @@
 file(GLOB _srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
 add_library(bench OBJECT ${_srcs})
 target_include_directories(bench PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(bench PUBLIC sim render instructions nn agent
+target_link_libraries(bench PUBLIC sim render instructions nn agent eval
   PRIVATE nlohmann_json::nlohmann_json)
 add_library(fsd::bench ALIAS bench)
 # The build line of every table and of fsdvln.bench/1 says whether figures came from a native

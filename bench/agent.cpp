@@ -8,16 +8,23 @@
 //
 // Then the dual-system runtime on the shipped model: agent.lockstep_decision_ms and
 // agent.async_decision_ms (without and with fresh), the mean per-action decision latency over
-// the first 24 val_unseen episodes (bench/episodes), median and p95 beside it.
+// the first 24 val_unseen episodes (bench/episodes), median and p95 beside it; and
+// agent.eval_min_per_1000, the wall time of `fsdvln eval` (fsd lockstep, frames, 2 threads) over
+// those episodes, per 1,000 episodes, with the mean steps per episode.
 //
 // The model is untrained, with the DiT's adaLN modulation randomised instead of zero so that
 // every block does the work a trained one does; the instruction is a 119-token data set
 // instruction (docs/internals/instructions.md, sample 12); frames are 32 views of a loop through
 // the downtown example city.
+#include <unistd.h>
+
 #include <Eigen/Core>
+#include <chrono>
+#include <filesystem>
 #include <map>
 #include <memory>
 
+#include "agent/eval/evaluation.h"
 #include "agent/fast/state.h"
 #include "agent/model/fsd_model.h"
 #include "agent/runtime/dual_system.h"
@@ -224,6 +231,35 @@ void benchRuntime(const BenchOptions& options, std::vector<BenchResult>& out) {
   fly(c, "agent.async_decision_ms");
 }
 
+// `fsdvln eval` of the shipped model in lockstep with frames on 2 threads, as a user runs it
+// (environments and the model loaded inside the timing): minutes per 1,000 episodes.
+void benchEval(const BenchOptions& options, std::vector<BenchResult>& out) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() /
+                       ("fsdvln-bench-eval-" + std::to_string(static_cast<long long>(getpid())));
+  agent::eval::EvalConfig c;
+  c.data = repositoryFile("bench/episodes/val_unseen_24.jsonl");
+  c.policy = "fsd";
+  c.model = repositoryFile("models/fsd-default.safetensors");
+  c.threads = 2;
+  if (options.quick) c.limit = 3;
+  c.out = (dir / "eval").string();
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto t0 = std::chrono::steady_clock::now();
+  const agent::eval::EvalReport r = agent::eval::evaluate(c);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  fs::remove_all(dir);
+  out.push_back({"agent.eval_min_per_1000",
+                 s / double(r.episodes) * 1000 / 60,
+                 "min",
+                 1,
+                 {param("episodes", r.episodes), param("steps_mean", r.aggregate.steps),
+                  param("threads", 2LL), param("mode", "lockstep"), param("frames", "yes"),
+                  param("model", "models/fsd-default.safetensors"),
+                  param("lp_threads", render::llvmpipeThreads())}});
+}
+
 std::vector<BenchResult> benchAgent(const BenchOptions& options) {
   Eigen::setNbThreads(1);
   std::vector<BenchResult> out;
@@ -240,6 +276,7 @@ std::vector<BenchResult> benchAgent(const BenchOptions& options) {
   wide.fast.mlp_hidden = 1024;
   benchModel("width 256, 6 DiT blocks, MLP 1024", wide, frames, options, out);
   benchRuntime(options, out);
+  benchEval(options, out);
   return out;
 }
 

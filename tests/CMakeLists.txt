@@ -18,6 +18,7 @@ fsd_add_module_tests(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/nn LIBS nn)
 fsd_add_module_tests(NAME slow DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/slow LIBS slow)
 fsd_add_module_tests(NAME fast DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/fast LIBS fast)
 fsd_add_module_tests(NAME model DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/model LIBS model)
+fsd_add_module_tests(NAME baselines DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/baselines LIBS baselines)
 fsd_add_module_tests(NAME agent DIR ${CMAKE_CURRENT_SOURCE_DIR}/agent/runtime
   LIBS agent nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
 # agent too: an object library's objects reach only the targets that link it directly.

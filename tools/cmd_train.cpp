@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "agent/train/trainer.h"
+#include "core/error.h"
 #include "core/text.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
@@ -41,7 +42,7 @@ class TrainProgress {
 
 void setupTrain(CLI::App& app) {
   struct Args {
-    std::string data, out, preset = "default", config, model = "fsd", init;
+    std::string data, out, preset = "default", config, model, init;
     bool resume = false, quiet = false;
     int threads = 2, stop_after = 0;
   };
@@ -54,9 +55,10 @@ void setupTrain(CLI::App& app) {
       ->required();
   cmd->add_option("--out", args->out, "run folder to create (loss.csv, checkpoint, model)")
       ->required();
-  cmd->add_option("--model", args->model, "the trainable policy")
-      ->check(fsd::tools::oneOf(fsd::agent::train::trainerNames()))
-      ->capture_default_str();
+  cmd->add_option("--model", args->model,
+                  "the trainable policy: fsd (default), or a baseline (its preset; a --config "
+                  "names its baseline in /baseline)")
+      ->check(fsd::tools::oneOf(fsd::agent::train::trainerNames()));
   auto* p = cmd->add_option("--preset", args->preset, "tiny, default or long")
                 ->check(fsd::tools::oneOf(fsd::agent::train::presetNames()))
                 ->capture_default_str();
@@ -76,10 +78,21 @@ void setupTrain(CLI::App& app) {
   cmd->callback([args] {
     namespace train = fsd::agent::train;
     train::TrainConfig config =
-        args->config.empty() ? *train::preset(args->preset) : train::loadTrainConfig(args->config);
-    if (!args->init.empty()) config = train::withInit(std::move(config), args->init);
-    const train::TrainData data =
-        train::loadTrainData(args->data, config.episodes, config.model.slow.max_text_tokens);
+        args->config.empty()
+            ? *train::preset(args->preset, args->model.empty() ? "fsd" : args->model)
+            : train::loadTrainConfig(args->config);
+    const std::string policy = args->model.empty() ? config.policy() : args->model;
+    if (policy != config.policy())
+      throw fsd::Error(args->config + ": /baseline: the config of " + config.policy() +
+                       ", not of --model " + policy);
+    if (!args->init.empty()) {
+      if (policy != "fsd")
+        throw fsd::Error("--init: starts an fsd run from an fsd model; not for " + policy);
+      config = train::withInit(std::move(config), args->init);
+    }
+    const train::TrainData data = train::loadTrainData(
+        args->data, config.episodes,
+        config.baseline ? config.baseline->maxTextTokens() : config.model.slow.max_text_tokens);
     TrainProgress bar;
     train::TrainOptions o;
     o.run_dir = args->out;
@@ -89,7 +102,7 @@ void setupTrain(CLI::App& app) {
     o.stop_after = args->stop_after;
     if (!args->quiet) o.progress = [&bar](const train::TrainStatus& s) { bar(s); };
     const auto start = std::chrono::steady_clock::now();
-    const train::TrainResult r = train::requireTrainer(args->model)(data, config, o);
+    const train::TrainOutcome r = train::requireTrainer(policy)(data, config, o);
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::string where = std::filesystem::path(args->out) / "model.safetensors";

@@ -268,9 +268,7 @@ EvalReport evaluate(const EvalConfig& config,
   PolicyOptions base;
   base.model_path = config.model;
   base.sample_steps = config.sample_steps;
-  if (!config.model.empty()) {
-    base.model = std::make_shared<const model::FsdModel>(model::FsdModel::load(config.model));
-  }
+  preparePolicy(config.policy, base);
   const std::string vocab = (fs::path(config.data).parent_path() / "vocab.json").string();
   if (fs::exists(vocab)) base.dataset_vocab_path = vocab;
   const bool oracle = config.policy == "oracle";
@@ -287,14 +285,16 @@ EvalReport evaluate(const EvalConfig& config,
   };
   makePolicy(config.policy, optionsFor(0));
   // fsd flies through the dual-system runtime (lockstep unless told otherwise).
-  const bool dual = config.policy == "fsd";
+  // blind is fsd with every frame blanked, through the same runtime.
+  const bool blind = config.policy == "blind";
+  const bool dual = config.policy == "fsd" || blind;
   DualSystemConfig dualConfig = config.dual.value_or(DualSystemConfig{});
   if (!dual && config.dual && config.dual->mode != DualMode::Lockstep)
     throw Error("mode: " + std::string(toString(config.dual->mode)) +
                 " is the dual-system runtime's, for policy fsd; policy '" + config.policy +
                 "' flies synchronously");
   dualConfig.sample_steps = config.sample_steps;
-  dualConfig.blank_frames = config.blank_frames;
+  dualConfig.blank_frames = config.blank_frames || blind;
   checkDualSystemConfig(dualConfig);
 
   // Every world once, read here so that a missing one fails before any work; each worker

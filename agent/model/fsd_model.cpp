@@ -2,6 +2,7 @@
 
 #include <utility>
 
+#include "agent/model/model_file.h"
 #include "agent/nn/safetensors.h"
 #include "core/error.h"
 #include "core/json_reader.h"
@@ -28,31 +29,6 @@ const std::vector<Part>& parts() {
       {"fast.add", {"fast.add."}},
   };
   return p;
-}
-
-std::string metadataLabel(const std::string& path, const std::string& key) {
-  return path + " (metadata \"" + key + "\")";
-}
-
-// nn's model-file errors (nn::ModelFileError, a std::runtime_error) as the project's error, so
-// that a bad model file is bad input like any other.
-template <class F>
-auto modelFileStep(F&& f) {
-  try {
-    return f();
-  } catch (const Error&) {
-    throw;
-  } catch (const std::runtime_error& e) {
-    throw Error(e.what());
-  }
-}
-
-const std::string& requireKey(const std::map<std::string, std::string>& meta,
-                              const std::string& path, const std::string& key) {
-  const auto it = meta.find(key);
-  if (it == meta.end())
-    throw Error(path + ": __metadata__: expected a \"" + key + "\" entry, got none");
-  return it->second;
 }
 
 }  // namespace
@@ -91,20 +67,14 @@ void FsdModel::save(const std::string& path) const {
 FsdModel FsdModel::load(const std::string& path) {
   const std::map<std::string, std::string> meta =
       modelFileStep([&] { return nn::readSafetensors(path).metadata; });
-  const auto schema = meta.find("fsdvln");
-  if (schema == meta.end())
-    throw Error(path + ": __metadata__: expected \"fsdvln\": \"" + kModelSchema +
-                "\" (an agent model file), got no \"fsdvln\" entry");
-  if (schema->second != kModelSchema)
-    throw Error(path + ": __metadata__/fsdvln: expected \"" + kModelSchema + "\", got \"" +
-                printable(schema->second, 200) + "\"");
+  requireSchema(meta, path, kModelSchema, "an agent model file");
   const Config config =
-      parseConfig(requireKey(meta, path, "config"), metadataLabel(path, "config"));
-  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(requireKey(meta, path, "vocab"),
-                                                                    metadataLabel(path, "vocab"));
-  fast::Normalization norm = fast::parseNormalization(requireKey(meta, path, "normalization"),
+      parseConfig(requireMetadata(meta, path, "config"), metadataLabel(path, "config"));
+  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(
+      requireMetadata(meta, path, "vocab"), metadataLabel(path, "vocab"));
+  fast::Normalization norm = fast::parseNormalization(requireMetadata(meta, path, "normalization"),
                                                       metadataLabel(path, "normalization"));
-  const std::string& provenance = requireKey(meta, path, "provenance");
+  const std::string& provenance = requireMetadata(meta, path, "provenance");
   const std::string provenanceLabel = metadataLabel(path, "provenance");
   if (!json::parse(provenance, provenanceLabel).is_object())
     throw Error(provenanceLabel + ": expected a JSON object");
@@ -135,16 +105,7 @@ std::vector<int> FsdModel::tokenize(const std::string& instruction) const {
 
 void FsdModel::checkVocabulary(const instructions::Tokenizer& other, const std::string& modelLabel,
                                const std::string& otherLabel) const {
-  const std::string head = modelLabel + ": vocabulary differs from " + otherLabel + "'s: ";
-  if (other.size() != vocab.size())
-    throw Error(head + std::to_string(vocab.size()) + " tokens in the model, " +
-                std::to_string(other.size()) + " in " + otherLabel);
-  for (std::size_t i = 0; i < vocab.size(); ++i) {
-    const auto id = std::int32_t(i);
-    if (vocab.token(id) != other.token(id))
-      throw Error(head + "token " + std::to_string(i) + " is \"" + printable(vocab.token(id), 80) +
-                  "\" in the model, \"" + printable(other.token(id), 80) + "\" in " + otherLabel);
-  }
+  checkSameVocabulary(vocab, other, modelLabel, otherLabel);
 }
 
 std::vector<FsdModel::PartCount> FsdModel::parameterCounts() const {

@@ -61,8 +61,12 @@ std::optional<std::uint64_t> FsdPolicy::vlsfVersion() const {
   return version_;
 }
 
-std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
-  if (options.model_path.empty()) throw Error("policy 'fsd' needs a `model` file");
+namespace {
+
+// The model of options (loaded when not shared), checked against the data set's vocabulary.
+std::shared_ptr<const model::FsdModel> fsdModelFor(const PolicyOptions& options,
+                                                   const std::string& policy) {
+  if (options.model_path.empty()) throw Error("policy '" + policy + "' needs a `model` file");
   std::shared_ptr<const model::FsdModel> model = options.model;
   if (!model)
     model = std::make_shared<const model::FsdModel>(model::FsdModel::load(options.model_path));
@@ -70,11 +74,51 @@ std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
     model->checkVocabulary(instructions::Tokenizer::load(options.dataset_vocab_path),
                            options.model_path, options.dataset_vocab_path);
   }
-  return std::make_unique<FsdPolicy>(std::move(model), options.seed, options.sample_steps);
+  return model;
+}
+
+}  // namespace
+
+std::unique_ptr<Policy> makeFsdPolicy(const PolicyOptions& options) {
+  return std::make_unique<FsdPolicy>(fsdModelFor(options, "fsd"), options.seed,
+                                     options.sample_steps);
 }
 
 namespace {
-const bool kFsdRegistered = registerPolicy("fsd", makeFsdPolicy);
+// fsd with every frame blanked to the runtime's grey (the `blind` baseline): the slow system
+// still runs, on a frame that carries nothing; no frame is rendered.
+class BlindPolicy : public FsdPolicy {
+ public:
+  using FsdPolicy::FsdPolicy;
+  std::string name() const override { return "blind"; }
+  bool needsFrames() const override { return false; }
+  std::optional<sim::Action> act(const Observation& observation) override {
+    if (grey_.empty()) {
+      const int s = model().config().slow.image_size;
+      grey_ = cv::Mat(s, s, CV_8UC3, cv::Scalar::all(kBlankFrameLevel));
+    }
+    Observation o = observation;
+    o.rgb = &grey_;
+    return FsdPolicy::act(o);
+  }
+
+ private:
+  cv::Mat grey_;
+};
+
+std::unique_ptr<Policy> makeBlindPolicy(const PolicyOptions& options) {
+  return std::make_unique<BlindPolicy>(fsdModelFor(options, "blind"), options.seed,
+                                       options.sample_steps);
+}
+
+void loadFsdModel(PolicyOptions& options) {
+  if (!options.model && !options.model_path.empty())
+    options.model =
+        std::make_shared<const model::FsdModel>(model::FsdModel::load(options.model_path));
+}
+
+const bool kFsdRegistered = registerPolicy("fsd", makeFsdPolicy, loadFsdModel);
+const bool kBlindRegistered = registerPolicy("blind", makeBlindPolicy, loadFsdModel);
 }  // namespace
 
 }  // namespace fsd::agent

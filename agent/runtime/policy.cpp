@@ -40,6 +40,7 @@ namespace {
 struct Registry {
   std::mutex mutex;
   std::map<std::string, PolicyFactory> factories;  // sorted, so that messages list names in order
+  std::map<std::string, PolicyLoader> loaders;
 };
 
 // Built on first use: policies register from static initialisers in any order.
@@ -63,13 +64,28 @@ const bool kOracleRegistered = registerPolicy("oracle", makeOracle);
 
 }  // namespace
 
-bool registerPolicy(const std::string& name, PolicyFactory factory) {
+bool registerPolicy(const std::string& name, PolicyFactory factory, PolicyLoader loader) {
   Registry& r = registry();
   std::lock_guard<std::mutex> lock(r.mutex);
   if (!r.factories.emplace(name, std::move(factory)).second) {
     throw Error("policy '" + name + "' is registered twice");
   }
+  if (loader) r.loaders.emplace(name, std::move(loader));
   return true;
+}
+
+void preparePolicy(const std::string& name, PolicyOptions& options) {
+  PolicyLoader loader;
+  bool known = false;
+  {
+    Registry& r = registry();
+    std::lock_guard<std::mutex> lock(r.mutex);
+    known = r.factories.count(name) > 0;
+    const auto it = r.loaders.find(name);
+    if (it != r.loaders.end()) loader = it->second;
+  }
+  if (!known) makePolicy(name, options);  // the unknown-policy error
+  if (loader) loader(options);
 }
 
 std::unique_ptr<Policy> makePolicy(const std::string& name, const PolicyOptions& options) {

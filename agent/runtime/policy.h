@@ -31,6 +31,9 @@ struct DepthImage;
 namespace fsd::agent::model {
 class FsdModel;
 }
+namespace fsd::agent::baselines {
+class BaselineModel;
+}
 
 namespace fsd::agent {
 
@@ -116,6 +119,8 @@ struct PolicyOptions {
   // The model of model_path, already loaded: an evaluation loads it once and its episodes'
   // policies share it (a model is read-only while it flies). Empty: the factory loads model_path.
   std::shared_ptr<const model::FsdModel> model;
+  // A baseline's model (agent/baselines), shared in the same way.
+  std::shared_ptr<const baselines::BaselineModel> baseline;
   // The vocabulary of the episodes' data set (DIR/vocab.json beside the episode file), when
   // there is one: a learned policy refuses a model made for another vocabulary.
   std::string dataset_vocab_path;
@@ -124,13 +129,18 @@ struct PolicyOptions {
 };
 
 using PolicyFactory = std::function<std::unique_ptr<Policy>(const PolicyOptions&)>;
+// Loads what every episode's policy shares (its model file, once) into the options.
+using PolicyLoader = std::function<void(PolicyOptions&)>;
 
 // Adds a policy to the registry; a second registration of a name throws fsd::Error. It returns
 // true so that a policy's own file can register from a static initialiser:
 //   static const bool registered = fsd::agent::registerPolicy("fsd", makeFsdPolicy);
 // A file that only registers is named by nothing, so a static archive would drop it: the
 // runtime is an object library (agent/runtime/CMakeLists.txt), linked whole.
-bool registerPolicy(const std::string& name, PolicyFactory factory);
+bool registerPolicy(const std::string& name, PolicyFactory factory, PolicyLoader loader = {});
+// Runs the loader of policy `name`, if it has one, on `options` (an evaluation calls it once
+// before its episodes); fsd::Error for an unknown name or a bad model file.
+void preparePolicy(const std::string& name, PolicyOptions& options);
 // Throws fsd::Error "unknown policy 'NAME' (valid: fsd, oracle, script)" for a name not
 // registered.
 std::unique_ptr<Policy> makePolicy(const std::string& name, const PolicyOptions& options = {});

@@ -28,6 +28,19 @@ std::optional<ConfigProblem> findProblem(const Config& c) {
   return divisorProblem("patch", c.patch, "image_size", c.image_size);
 }
 
+Config compactConfig() {
+  Config s;
+  s.dim = 64;
+  s.heads = 4;
+  s.mlp_hidden = 256;
+  s.text_blocks = 1;
+  s.fusion_blocks = 1;
+  s.queries = 8;
+  s.image_size = 48;
+  s.patch = 16;
+  return s;
+}
+
 void checkConfig(const Config& c, const std::string& label) {
   if (const auto p = findProblem(c)) throwConfigProblem(label, *p);
 }

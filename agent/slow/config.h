@@ -25,6 +25,10 @@ struct Config {
   int patches() const { return (image_size / patch) * (image_size / patch); }
 };
 
+// The compact sizes that fsd's `default` training preset trains (width 64, 48 x 48 frames;
+// docs/internals/train.md has why), and the reactive baseline's slow system.
+Config compactConfig();
+
 // The first impossible value (core/config_problem.h).
 std::optional<ConfigProblem> findProblem(const Config& config);
 // Throws fsd::Error "LABEL: FIELD: expected ..., got VALUE" on the first problem.

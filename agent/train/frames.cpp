@@ -1,14 +1,30 @@
 #include "agent/train/frames.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <memory>
 #include <opencv2/core.hpp>
 
+#include "core/error.h"
 #include "core/parallel.h"
+#include "core/text.h"
 #include "render/gl_context.h"
 #include "render/scene_renderer.h"
 
 namespace fsd::agent::train {
+
+void checkFramesFit(const TrainData& data, const std::vector<int>& episodes, int size) {
+  long long waypoints = 0;
+  for (int e : episodes) waypoints += data.episodes[std::size_t(e)].length();
+  const double need = double(waypoints) * 3.0 * size * size;
+  const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
+  if (have > 0 && need > 0.8 * have)
+    throw Error("train config: /episodes: the frames of " + std::to_string(waypoints) +
+                " waypoints at " + std::to_string(size) + " x " + std::to_string(size) + " need " +
+                fixed(need / 1e9, 1) + " GB, more than 80 % of this machine's " +
+                fixed(have / 1e9, 1) + " GB; train on fewer episodes");
+}
 
 FrameStore FrameStore::render(const TrainData& data, const std::vector<int>& episodes,
                               const worlds::CameraConfig& cameraConfig, int threads,

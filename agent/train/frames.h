@@ -13,6 +13,10 @@
 
 namespace fsd::agent::train {
 
+// The frames live in memory: refuse a run that cannot hold the frames of `episodes` at size x
+// size (more than 80 % of the machine's memory) rather than be killed by the kernel an hour in.
+void checkFramesFit(const TrainData& data, const std::vector<int>& episodes, int size);
+
 class FrameStore {
  public:
   // Renders every waypoint of `episodes` (indices into data.episodes) through `camera` (the

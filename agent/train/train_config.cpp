@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "agent/baselines/config_json.h"
 #include "agent/model/config_json.h"
 #include "core/config_fields.h"
 #include "core/error.h"
@@ -22,6 +23,10 @@ std::optional<Loss> parseLoss(const std::string& s) {
 
 double TrainConfig::weightDecay() const {
   return std::pow(10.0, -weight_decay_exp);
+}
+
+std::string TrainConfig::policy() const {
+  return baseline ? baselines::toString(baseline->kind) : "fsd";
 }
 
 namespace {
@@ -83,15 +88,7 @@ TrainConfig makeDefault() {
   // The compact model: in the 60-minute budget the slow system's language pathway is limited
   // by samples seen, and this size sees ~8x more than the agent config's defaults (96 x 96
   // frames, width 128) in the same time; docs/internals/train.md has the measurements.
-  auto& s = c.model.slow;
-  s.dim = 64;
-  s.heads = 4;
-  s.mlp_hidden = 256;
-  s.text_blocks = 1;
-  s.fusion_blocks = 1;
-  s.queries = 8;
-  s.image_size = 48;
-  s.patch = 16;
+  c.model.slow = slow::compactConfig();
   auto& f = c.model.fast;
   f.dim = 64;
   f.heads = 4;
@@ -106,6 +103,32 @@ TrainConfig makeDefault() {
   return c;
 }
 
+// A baseline's run on the fsd preset `c`: the same data, sampling and weights, one stage with
+// the baseline's own schedule (docs/internals/baselines.md has the measurements behind it).
+TrainConfig baselinePreset(TrainConfig c, baselines::Kind kind) {
+  baselines::Config b;
+  b.kind = kind;
+  const bool tiny = c.preset == "tiny";
+  const int scale = c.preset == "long" ? 5 : 2;  // "long": 2.5x the default's steps
+  if (tiny) {
+    b.dim = b.hidden = b.head_hidden = 16;
+    b.image_size = 32;
+  }
+  b.slow = c.model.slow;
+  c.baseline = b;
+  c.stage2.steps = 0;
+  switch (kind) {
+    case baselines::Kind::Random: c.stage1.steps = 0; break;
+    case baselines::Kind::Reactive:
+      c.stage1 = {40000 * scale / 2, 16, 8, 2e-3, 500, 1e-5, 1.0};
+      break;
+    case baselines::Kind::Seq2Seq:
+    case baselines::Kind::Cma: c.stage1 = {12000 * scale / 2, 16, 1, 2e-3, 300, 1e-5, 1.0}; break;
+  }
+  if (tiny && c.stage1.steps > 0) c.stage1 = {60, 4, 6, 3e-3, 5, 1e-5, 1.0};
+  return c;
+}
+
 }  // namespace
 
 const std::vector<std::string>& presetNames() {
@@ -113,7 +136,14 @@ const std::vector<std::string>& presetNames() {
   return names;
 }
 
-std::optional<TrainConfig> preset(const std::string& name) {
+std::optional<TrainConfig> preset(const std::string& name, const std::string& policy) {
+  if (policy != "fsd") {
+    const auto kind = baselines::parseKind(policy);
+    if (!kind) return std::nullopt;
+    auto c = preset(name);
+    if (!c) return std::nullopt;
+    return baselinePreset(*c, *kind);
+  }
   if (name == "default") return makeDefault();
   if (name == "long") {
     TrainConfig c = makeDefault();
@@ -160,9 +190,14 @@ TrainConfig parseTrainConfig(const std::string& text, const std::string& label) 
   if (s != kTrainConfigSchema) json::failValue(label, "/schema", schema, s);
   std::string base = "default";
   if (const auto p = r.optionalString("preset")) base = *p;
-  auto c0 = preset(base);
+  // A baseline's config starts from that baseline's preset.
+  std::optional<baselines::Config> baseline;
+  if (const json::Json* b = r.get("baseline"))
+    baseline = baselines::readConfigObject(label, *b, "/baseline");
+  auto c0 = preset(base, baseline ? baselines::toString(baseline->kind) : "fsd");
   if (!c0) r.failAt("preset", "one of tiny, default, long");
   TrainConfig c = *c0;
+  if (baseline) c.baseline = baseline;
   if (const json::Json* seed = r.get("seed")) {
     if (!seed->is_number_unsigned() || seed->get<std::uint64_t>() > (1ULL << 53))
       json::failValue(label, "/seed", "an integer from 0 to 2^53", *seed);
@@ -191,7 +226,8 @@ TrainConfig parseTrainConfig(const std::string& text, const std::string& label) 
     c.stage2_stale_steps = int(*v);
   }
   if (const auto init = r.optionalString("init")) c.init = *init;
-  if (c.stage1.steps == 0 && c.stage2.steps == 0)
+  const bool fitsOnly = c.baseline && c.baseline->kind == baselines::Kind::Random;
+  if (c.stage1.steps == 0 && c.stage2.steps == 0 && !fitsOnly)
     r.failAt("stage1", "a stage with steps > 0 (both stages have 0 steps)");
   c.extras = r.finish();
   return c;
@@ -224,6 +260,7 @@ std::string trainConfigJson(const TrainConfig& c) {
     doc["stage2_stale_steps"] = c.stage2_stale_steps;
   }
   if (!c.init.empty()) doc["init"] = c.init;
+  if (c.baseline) doc["baseline"] = baselines::configToJson(*c.baseline);
   json::putExtras(doc, c.extras);
   return json::dumpReadable(doc);
 }

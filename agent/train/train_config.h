@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "agent/baselines/config.h"
 #include "agent/model/config.h"
 #include "core/extras.h"
 
@@ -66,17 +67,24 @@ struct TrainConfig {
   // of a trained model. "" for none.
   std::string init;
   int lora_rank = 8;
+  // A baseline's run (`fsdvln train --model NAME`, docs/internals/baselines.md): which one and
+  // its sizes; none: fsd. A baseline trains one stage, `stage1`, on its own network; /model,
+  // /stage2 and the stage-2 fields are fsd's.
+  std::optional<baselines::Config> baseline;
   int log_every = 10;          // loss.csv row every N steps
   int checkpoint_every = 200;  // steps between checkpoints (and at each stage's end)
   Extras extras;
 
   double weightDecay() const;
+  std::string policy() const;  // "fsd" or the baseline's name
 };
 
 // The built-in presets: "tiny" (a CI-sized model and run, under a minute), "default" (the
 // shipped model, <= 60 minutes on 2 cores) and "long" (<= 150 minutes).
 const std::vector<std::string>& presetNames();
-std::optional<TrainConfig> preset(const std::string& name);
+// For a baseline (`policy` one of random, reactive, seq2seq, cma), the preset of that name for
+// it: "default" the shipped baseline's run, "tiny" a test-sized one, "long" 2.5x the steps.
+std::optional<TrainConfig> preset(const std::string& name, const std::string& policy = "fsd");
 
 // Reads a config file over the `base` preset named by its "preset" field (default "default"):
 // errors "LABEL: /stage1/steps: expected an integer from 0 to 10000000, got -1".

@@ -59,11 +59,19 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
 // its /model replaced by that model's config. fsd::Error naming the file for a bad model.
 TrainConfig withInit(TrainConfig config, const std::string& path);
 
+// What `fsdvln train` reports of any trainer's run.
+struct TrainOutcome {
+  int steps = 0;
+  double final_loss = 0;
+  bool finished = false;
+};
+
 // Trainable policies by name, as the runtime registers policies: `fsdvln train --model NAME`
-// runs the one registered under NAME ("fsd": trainModel). A second registration of a name
-// throws fsd::Error; registerTrainer returns true for a static initialiser.
+// runs the one registered under NAME ("fsd": trainModel; the baselines: baseline_trainer.h),
+// with a config whose policy() is NAME. A second registration of a name throws fsd::Error;
+// registerTrainer returns true for a static initialiser.
 using TrainerFn =
-    std::function<TrainResult(const TrainData&, const TrainConfig&, const TrainOptions&)>;
+    std::function<TrainOutcome(const TrainData&, const TrainConfig&, const TrainOptions&)>;
 bool registerTrainer(const std::string& name, TrainerFn trainer);
 // The trainer called `name`; throws fsd::Error listing the registered ones for another name.
 const TrainerFn& requireTrainer(const std::string& name);

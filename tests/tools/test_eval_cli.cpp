@@ -95,7 +95,8 @@ TEST_CASE("eval: bad flags exit 2, bad inputs exit 1, and nothing is written", "
       {data() + " --policy oracle --threads 0", 2, "--threads"},
       {data() + " --policy oracle --limit 0", 2, "--limit"},
       {data() + " --policy nope", 2,
-       "--policy: unknown policy 'nope' (valid: fsd, oracle, script)"},
+       "--policy: unknown policy 'nope' (valid: blind, cma, fsd, oracle, random, reactive, script, "
+       "seq2seq)"},
       {data() + " --policy oracle --metrics vln", 2, "--metrics: unknown metrics convention"},
       {"--data " + path("none.jsonl") + " --policy oracle", 1,
        path("none.jsonl") + ": cannot open: No such file or directory"},

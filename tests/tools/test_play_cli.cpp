@@ -73,12 +73,14 @@ TEST_CASE("play: a policy that is not registered is one line naming those that a
                                    R"(", "start": {"position": [0, -110, 10]}, "policy": ")" +
                                    policy + "\"}";
   };
-  withPolicy("reactive");
+  withPolicy("lstm");
   const auto r = runFsdvln("play " + scenario.string() + " --out " + out.string());
   CHECK(r.exit_code == 1);
   CHECK(r.out.empty());
   // fsd registers from a file that nothing else names: the binary keeps it all the same.
-  CHECK(r.err == "fsdvln: error: unknown policy 'reactive' (valid: fsd, oracle, script)\n");
+  CHECK(r.err ==
+        "fsdvln: error: unknown policy 'lstm' (valid: blind, cma, fsd, oracle, random, reactive, "
+        "script, seq2seq)\n");
   CHECK_FALSE(fs::exists(out));
   withPolicy("fsd");
   const auto noModel = runFsdvln("play " + scenario.string() + " --out " + out.string());

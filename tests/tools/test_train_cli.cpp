@@ -73,3 +73,50 @@ TEST_CASE("train refuses bad inputs with one line and writes nothing") {
   const auto resume = runFsdvln("train --data x --out " + (dir / "none") + " --resume");
   CHECK(resume.exit_code == 1);
 }
+
+TEST_CASE("train --model trains a baseline that eval and table 1 then fly [gl]") {
+  const fsd::test::TempDir dir("train-baseline-cli");
+  REQUIRE(fsd::test::makeDemoDatasetAndModel(dir.path()) == "");
+  const std::string ds = dir / "ds";
+  const auto s2s = runFsdvln("train --data " + ds +
+                             " --model seq2seq --preset tiny --quiet --out " + (dir / "s2s"));
+  INFO(s2s.err);
+  REQUIRE(s2s.exit_code == 0);
+  CHECK(s2s.out.find("s2s/model.safetensors: 60 steps, final loss") != std::string::npos);
+  const auto rnd =
+      runFsdvln("train --data " + ds + " --model random --quiet --out " + (dir / "rnd"));
+  REQUIRE(rnd.exit_code == 0);
+  const auto ev =
+      runFsdvln("eval --data " + ds + "/val_seen.jsonl --policy seq2seq --model " +
+                (dir / "s2s/model.safetensors") + " --limit 2 --quiet --out " + (dir / "ev"));
+  INFO(ev.err);
+  CHECK(ev.exit_code == 0);
+  CHECK(ev.out.find("eval: 2 episodes") != std::string::npos);
+  // The config names its baseline; --model must agree with it.
+  std::ofstream(dir / "cma.json")
+      << R"({"schema": "fsdvln.train_config/1", "preset": "tiny", "baseline": {"policy": "cma"}})";
+  const auto clash = runFsdvln("train --data " + ds + " --model seq2seq --config " +
+                               (dir / "cma.json") + " --out " + (dir / "clash"));
+  CHECK(clash.exit_code == 1);
+  CHECK(clash.err.find("the config of cma, not of --model seq2seq") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "clash"));
+  const auto init = runFsdvln("train --data " + ds + " --model cma --preset tiny --init " +
+                              (dir / "s2s/model.safetensors") + " --out " + (dir / "init"));
+  CHECK(init.exit_code == 1);
+  CHECK(init.err.find("--init") != std::string::npos);
+  // Table 1 of two rows on one split, from the models just made.
+  const auto t1 = runFsdvln("table 1 --data " + ds +
+                            " --splits val_seen --rows random,seq2seq "
+                            "--model random=" +
+                            (dir / "rnd/model.safetensors") +
+                            " --model seq2seq=" + (dir / "s2s/model.safetensors") +
+                            " --limit 2 --quiet --out " + (dir / "t1"));
+  INFO(t1.err);
+  CHECK(t1.exit_code == 0);
+  CHECK(t1.out.find("# Table 1") != std::string::npos);
+  CHECK(fs::exists(dir / "t1/table1.csv"));
+  const auto bad = runFsdvln("table 1 --data " + ds + " --model seq2seq --out " + (dir / "t1b"));
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("--model: expected ROW=FILE") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "t1b"));
+}

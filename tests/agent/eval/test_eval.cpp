@@ -7,8 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "agent/baselines/baseline_model.h"
 #include "agent/eval/blank_frames.h"
 #include "agent/eval/evaluation.h"
+#include "agent/eval/results_tables.h"
 #include "agent/model/fsd_model.h"
 #include "agent/runtime/episode_runner.h"
 #include "core/error.h"
@@ -466,4 +468,139 @@ TEST_CASE(
   evaluate(c);
   CHECK(fs::exists(dir / "out/dumps/00000/trajectory.json"));
   CHECK_FALSE(fs::exists(dir / "out/dumps/00001"));
+}
+
+namespace {
+
+// Untrained baseline models of every kind for the data set's vocabulary, written once.
+std::string baselineFile(baselines::Kind kind) {
+  static const TempDir folder("eval-baselines");
+  const std::string p = folder / (std::string(baselines::toString(kind)) + ".safetensors");
+  if (!fs::exists(p)) {
+    baselines::Config c;
+    c.kind = kind;
+    c.dim = c.hidden = c.head_hidden = 16;
+    c.image_size = 32;
+    baselines::BaselineModel::initialized(
+        c, instructions::Tokenizer::load(dataset() + "/vocab.json"), 3)
+        .save(p);
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE(
+    "the baselines fly an evaluation with their model files, the same bytes on 1 and 2 "
+    "threads, and refuse another baseline's file",
+    "[gl][eval]") {
+  TempDir dir("eval-baselines-run");
+  for (baselines::Kind k : {baselines::Kind::Random, baselines::Kind::Reactive,
+                            baselines::Kind::Seq2Seq, baselines::Kind::Cma}) {
+    const std::string name = baselines::toString(k);
+    INFO(name);
+    EvalConfig c;
+    c.data = train();
+    c.policy = name;
+    c.model = baselineFile(k);
+    c.limit = 3;
+    c.seed = 2;
+    c.threads = 1;
+    c.out = dir / (name + "1");
+    const EvalReport r = evaluate(c);
+    CHECK(r.episodes == 3);
+    c.threads = 2;
+    c.out = dir / (name + "2");
+    evaluate(c);
+    CHECK(deterministicFiles(dir / (name + "1")) == deterministicFiles(dir / (name + "2")));
+    CHECK(summaryOf(dir / (name + "1"))["policy"] == name);
+  }
+  EvalConfig wrong;
+  wrong.data = train();
+  wrong.policy = "cma";
+  wrong.model = baselineFile(baselines::Kind::Seq2Seq);
+  wrong.out = dir / "wrong";
+  CHECK(errorOf([&] { evaluate(wrong); }) ==
+        wrong.model + ": a model of policy 'seq2seq', not of 'cma'");
+  checkNothingWritten(dir / "wrong");
+  wrong.model = modelFile();  // an fsd model for a baseline
+  CHECK_THAT(errorOf([&] { evaluate(wrong); }),
+             Catch::Contains("expected \"fsdvln.baseline_model/1\""));
+  wrong.policy = "fsd";
+  wrong.model = baselineFile(baselines::Kind::Cma);  // a baseline's model for fsd
+  CHECK_THAT(errorOf([&] { evaluate(wrong); }),
+             Catch::Contains("expected \"fsdvln.agent_model/1\""));
+}
+
+TEST_CASE("blind is fsd with blank frames: the same flights", "[gl][eval]") {
+  TempDir dir("eval-blind");
+  EvalConfig c;
+  c.data = train();
+  c.policy = "fsd";
+  c.model = modelFile();
+  c.limit = 4;
+  c.blank_frames = true;
+  c.out = dir / "fsd";
+  evaluate(c);
+  c.policy = "blind";
+  c.blank_frames = false;
+  c.out = dir / "blind";
+  evaluate(c);
+  CHECK(slurp(dir / "fsd/episodes.jsonl") == slurp(dir / "blind/episodes.jsonl"));
+}
+
+TEST_CASE(
+    "table 1 and table 4: one evaluation per row and split, the header names every input, "
+    "the same lockstep numbers twice",
+    "[gl][eval]") {
+  TempDir dir("eval-tables");
+  // The data set as a folder of splits: the test set's train split named val_seen.
+  const fs::path data = dir / "data";
+  fs::create_directories(data);
+  fs::copy_file(train(), data / "val_seen.jsonl");
+  fs::copy_file(dataset() + "/vocab.json", data / "vocab.json");
+  fs::copy(dataset() + "/worlds", data / "worlds");
+  const fs::path models = dir / "models";
+  fs::create_directories(models);
+  for (baselines::Kind k : {baselines::Kind::Random, baselines::Kind::Reactive,
+                            baselines::Kind::Seq2Seq, baselines::Kind::Cma})
+    fs::copy_file(baselineFile(k), models / (std::string(baselines::toString(k)) + ".safetensors"));
+  fs::copy_file(modelFile(), models / "fsd-default.safetensors");
+  ResultsConfig rc;
+  rc.data = data.string();
+  rc.splits = {"val_seen"};
+  rc.models = models.string();
+  rc.limit = 3;
+  rc.rows = {"random", "seq2seq", "blind", "fsd", "oracle"};
+  rc.out = dir / "t1";
+  const ResultsReport r = resultsTable(1, rc);
+  CHECK_THAT(r.markdown, Catch::Contains(sha256File((data / "val_seen.jsonl").string())));
+  CHECK_THAT(r.markdown, Catch::Contains(sha256File(modelFile())));
+  CHECK_THAT(r.markdown, Catch::Contains("| oracle (reference) | 100.0 ["));
+  CHECK_THAT(r.markdown, Catch::Contains("vs the best baseline"));
+  for (const char* row : {"random", "seq2seq", "blind", "fsd", "oracle"})
+    CHECK(fs::exists(dir / (std::string("t1/runs/val_seen/") + row + "/summary.json")));
+  CHECK_FALSE(fs::exists(dir / "t1/runs/val_seen/cma"));
+  const auto csv = slurp(dir / "t1/table1.csv");
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 6);
+  // The same command again: the same table, byte for byte.
+  rc.out = dir / "t1b";
+  resultsTable(1, rc);
+  CHECK(slurp(dir / "t1b/table1.csv") == csv);
+  // Table 4 needs its H = 2 and H = 4 models: named by --model, or a one-line error first.
+  rc.rows = {};
+  rc.out = dir / "t4";
+  CHECK_THAT(errorOf([&] { resultsTable(4, rc); }),
+             Catch::Contains("row h2: model file") && Catch::Contains("fsd-h2.safetensors"));
+  CHECK_FALSE(fs::exists(dir / "t4"));
+  rc.model = {{"h2", modelFile()}, {"h4", modelFile()}};
+  resultsTable(4, rc);
+  CHECK(fs::exists(dir / "t4/table4.md"));
+  rc.rows = {"nope"};
+  CHECK_THAT(errorOf([&] { resultsTable(4, rc); }),
+             Catch::Contains("unknown row 'nope'") && Catch::Contains("h1, h2, h4"));
+  rc.rows = {};
+  rc.model = {};
+  rc.splits = {"test"};
+  CHECK_THAT(errorOf([&] { resultsTable(1, rc); }), Catch::Contains("no split 'test'"));
 }

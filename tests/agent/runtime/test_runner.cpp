@@ -128,7 +128,8 @@ const bool kHoverRegistered = registerPolicy("test_hover", [](const PolicyOption
 TEST_CASE("policies are made by name, and a registered one runs like the built-in ones",
           "[runner][policy]") {
   CHECK(kHoverRegistered);
-  CHECK(policyNames() == std::vector<std::string>{"fsd", "oracle", "script", "test_hover"});
+  CHECK(policyNames() == std::vector<std::string>{"blind", "cma", "fsd", "oracle", "random",
+                                                  "reactive", "script", "seq2seq", "test_hover"});
   PolicyOptions options;
   options.model_path = "two-moves.safetensors";
   auto policy = makePolicy("test_hover", options);
@@ -151,10 +152,12 @@ TEST_CASE("policies are made by name, and a registered one runs like the built-i
 
 TEST_CASE("an unknown policy, a script without actions, a second registration: one-line errors",
           "[runner][policy]") {
-  CHECK_THROWS_WITH(makePolicy("reactive"),
-                    "unknown policy 'reactive' (valid: fsd, oracle, script, test_hover)");
+  CHECK_THROWS_WITH(makePolicy("lstm"),
+                    "unknown policy 'lstm' (valid: blind, cma, fsd, oracle, random, reactive, "
+                    "script, seq2seq, test_hover)");
   CHECK_THROWS_WITH(makePolicy("script"), "policy 'script' needs a `script` of actions");
   CHECK_THROWS_WITH(makePolicy("fsd"), "policy 'fsd' needs a `model` file");
+  CHECK_THROWS_WITH(makePolicy("cma"), Catch::StartsWith("policy 'cma' needs a `model` file"));
   CHECK_THROWS_WITH(
       registerPolicy("oracle",
                      [](const PolicyOptions&) {

@@ -282,10 +282,12 @@ TEST_CASE("stage 2 through LoRA adapters trains only them and merges them into t
 }
 
 TEST_CASE("trainable policies by name") {
-  CHECK(train::trainerNames() == std::vector<std::string>{"fsd"});
+  CHECK(train::trainerNames() ==
+        std::vector<std::string>{"cma", "fsd", "random", "reactive", "seq2seq"});
   CHECK_NOTHROW(train::requireTrainer("fsd"));
-  CHECK_THROWS_WITH(train::requireTrainer("cma"), "no trainable policy 'cma' (registered: fsd)");
-  CHECK_THROWS_WITH(train::registerTrainer("fsd", train::trainModel),
+  CHECK_THROWS_WITH(train::requireTrainer("lstm"),
+                    "no trainable policy 'lstm' (registered: cma, fsd, random, reactive, seq2seq)");
+  CHECK_THROWS_WITH(train::registerTrainer("fsd", train::requireTrainer("fsd")),
                     "trainer 'fsd' registered twice");
 }
 
