@@ -8,8 +8,10 @@
 #include <numeric>
 #include <optional>
 
+#include "agent/baselines/baseline_info.h"
 #include "agent/model/fsd_model.h"
 #include "agent/model/model_info.h"
+#include "agent/nn/safetensors.h"
 #include "agent/train/accuracy.h"
 #include "core/text.h"
 #include "instructions/tokenizer.h"
@@ -57,9 +59,27 @@ void setupModelInfo(CLI::App& parent) {
       "info",
       "Summarise an agent model file: configuration, parameters per part, normalisation, "
       "provenance");
-  cmd->add_option("FILE", args->file, "model file (fsdvln.agent_model/1)")->required();
+  cmd->add_option("FILE", args->file,
+                  "model file (fsdvln.agent_model/1, or a baseline's fsdvln.baseline_model/1)")
+      ->required();
   cmd->add_flag("--json", args->json, "print fsdvln.model_info/1 JSON instead of text");
   cmd->callback([args] {
+    // A baseline's file says so in its metadata; everything else is read as an agent model,
+    // whose loader names what it expected.
+    bool baseline = false;
+    try {
+      const auto meta = fsd::nn::readSafetensors(args->file).metadata;
+      const auto it = meta.find("fsdvln");
+      baseline = it != meta.end() && it->second == fsd::agent::baselines::kBaselineModelSchema;
+    } catch (const std::exception&) {
+    }
+    if (baseline) {
+      const auto m = fsd::agent::baselines::BaselineModel::load(args->file);
+      std::cout << (args->json ? fsd::agent::baselines::baselineInfoJson(m, args->file)
+                               : fsd::agent::baselines::baselineInfoText(m, args->file))
+                << std::flush;
+      return;
+    }
     const auto m = fsd::agent::model::FsdModel::load(args->file);
     std::cout << (args->json ? fsd::agent::model::modelInfoJson(m, args->file)
                              : fsd::agent::model::modelInfoText(m, args->file))
@@ -79,7 +99,9 @@ void setupModelAccuracy(CLI::App& parent) {
       "accuracy",
       "Teacher-forced next-action accuracy of a model on a split's waypoints, and the spread of "
       "its sampled actions over seeds");
-  cmd->add_option("FILE", args->file, "model file (fsdvln.agent_model/1)")->required();
+  cmd->add_option("FILE", args->file,
+                  "model file (fsdvln.agent_model/1, or a baseline's fsdvln.baseline_model/1)")
+      ->required();
   cmd->add_option("--data", args->data, "split file of a data set (e.g. DIR/val_unseen.jsonl)")
       ->required();
   cmd->add_option("--limit", args->limit, "the first N episodes (0 = all)")

@@ -66,8 +66,8 @@ BaselineModel BaselineModel::load(const std::string& path) {
       parseConfig(requireMetadata(meta, path, "config"), metadataLabel(path, "config"));
   instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(
       requireMetadata(meta, path, "vocab"), metadataLabel(path, "vocab"));
-  fast::Normalization norm = fast::parseNormalization(
-      requireMetadata(meta, path, "normalization"), metadataLabel(path, "normalization"));
+  fast::Normalization norm = fast::parseNormalization(requireMetadata(meta, path, "normalization"),
+                                                      metadataLabel(path, "normalization"));
   const std::string& provenance = requireMetadata(meta, path, "provenance");
   if (!json::parse(provenance, metadataLabel(path, "provenance")).is_object())
     throw Error(metadataLabel(path, "provenance") + ": expected a JSON object");
@@ -79,7 +79,8 @@ BaselineModel BaselineModel::load(const std::string& path) {
   if (config.kind == Kind::Random) {
     const double p = m.stopProbability();
     if (!(p > 0 && p <= 1))
-      throw Error(path + ": tensor random.stop_probability: expected a probability in (0, 1], got " +
+      throw Error(path +
+                  ": tensor random.stop_probability: expected a probability in (0, 1], got " +
                   json::Json(p).dump());
   }
   return m;

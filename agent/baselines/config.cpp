@@ -42,7 +42,9 @@ std::optional<Kind> parseKind(const std::string& s) {
   return std::nullopt;
 }
 
-bool isRecurrent(Kind k) { return k == Kind::Seq2Seq || k == Kind::Cma; }
+bool isRecurrent(Kind k) {
+  return k == Kind::Seq2Seq || k == Kind::Cma;
+}
 
 void checkConfig(const Config& c, const std::string& label) {
   if (const auto p = findProblem(c)) throwConfigProblem(label, *p);
@@ -65,7 +67,8 @@ Config readConfigObject(const std::string& label, const json::Json& value,
     failAtProblem(r, *p);
     throwConfigProblem(label + ": " + r.pointer(), *p);
   }
-  if (const json::Json* v = r.get("slow")) c.slow = slow::readConfig(label, *v, r.pointerOf("slow"));
+  if (const json::Json* v = r.get("slow"))
+    c.slow = slow::readConfig(label, *v, r.pointerOf("slow"));
   c.extras = r.finish();
   return c;
 }
@@ -89,6 +92,8 @@ json::Json configToJson(const Config& c) {
   return doc;
 }
 
-std::string configJson(const Config& c) { return json::dumpReadable(configToJson(c)); }
+std::string configJson(const Config& c) {
+  return json::dumpReadable(configToJson(c));
+}
 
 }  // namespace fsd::agent::baselines

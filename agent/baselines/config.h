@@ -35,7 +35,9 @@ struct Config {
 
   // The square frame the policy asks for.
   int imageSize() const { return kind == Kind::Reactive ? slow.image_size : image_size; }
-  int maxTextTokens() const { return kind == Kind::Reactive ? slow.max_text_tokens : max_text_tokens; }
+  int maxTextTokens() const {
+    return kind == Kind::Reactive ? slow.max_text_tokens : max_text_tokens;
+  }
 };
 
 // Errors: "LABEL: /hidden: expected an integer from 8 to 1024, got 3" (parse errors

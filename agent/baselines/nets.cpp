@@ -151,8 +151,7 @@ void RecurrentNet<T>::backward(const Mat<T>& dlogits) {
     dh1 = dcat.bottomRows(H);
   } else {
     const Mat<T> dh2 = out.backward(dlogits);
-    const Mat<T> dx2 =
-        stack(lstm2.backward(columns(dh2), lstm2.zeroState(1)).dxs);
+    const Mat<T> dx2 = stack(lstm2.backward(columns(dh2), lstm2.zeroState(1)).dxs);
     dattText = dx2.topRows(H);
     dh1 = dx2.middleRows(2 * H, H);
     daction = dx2.bottomRows(D);
@@ -162,8 +161,7 @@ void RecurrentNet<T>::backward(const Mat<T>& dlogits) {
   dh1 += textAttn.backward(dattText);
   const Mat<T> denc = textAttn.contextGrad();
   const Mat<T> dx = stack(lstm1.backward(columns(dh1), lstm1.zeroState(1)).dxs);
-  for (int t = 0; t < L; ++t)
-    dpatch.middleCols(t * P, P).colwise() += dx.col(t).head(D) / T(P);
+  for (int t = 0; t < L; ++t) dpatch.middleCols(t * P, P).colwise() += dx.col(t).head(D) / T(P);
   patchEmbed.backward(patchAct.backward(dpatch));
   actionEmbed.backward(dx.middleRows(D, D) + daction);
   stateFc.backward(dx.bottomRows(D));
@@ -253,8 +251,7 @@ void ReactiveNet<T>::backward(const Mat<T>& dlogits) {
   const int M = config_.slow.queries, D = config_.slow.dim, W = int(dlogits.cols());
   const Mat<T> din = fc1.backward(act.backward(fc2.backward(dlogits)));
   Mat<T> dvl(D, Eigen::Index(M) * W);
-  for (int s = 0; s < W; ++s)
-    dvl.middleCols(s * M, M).colwise() = din.col(s).head(D) / T(M);
+  for (int s = 0; s < W; ++s) dvl.middleCols(s * M, M).colwise() = din.col(s).head(D) / T(M);
   slow.backward(dvl);
 }
 

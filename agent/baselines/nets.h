@@ -68,7 +68,7 @@ class RecurrentNet {
   nn::Lstm<T> textLstm, lstm1, lstm2;  // lstm1: seq2seq's decoder, cma's state LSTM
   nn::PatchEmbedding<T> patchEmbed;
   nn::Activation<T> patchAct, projAct;
-  nn::Linear<T> stateFc, proj, out;  // proj: seq2seq only
+  nn::Linear<T> stateFc, proj, out;             // proj: seq2seq only
   nn::MultiHeadAttention<T> textAttn, visAttn;  // visAttn: cma only
   // Caches of the training pass (and of begin()).
   Mat<T> enc_, patchOut_, h1_, attText_;

@@ -66,7 +66,9 @@ struct Cell {
   double sr = 0, low = 0, high = 0;
 };
 
-std::string pct(double x) { return fixed(100 * x, 1); }
+std::string pct(double x) {
+  return fixed(100 * x, 1);
+}
 
 }  // namespace
 
@@ -107,12 +109,14 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
   for (const ResultsRow& r : rows) {
     const auto it = config.model.find(r.key);
     const std::string file = it != config.model.end() ? it->second
-                             : r.model_file.empty()   ? ""
-                                                      : (fs::path(config.models) / r.model_file).string();
+                             : r.model_file.empty()
+                                 ? ""
+                                 : (fs::path(config.models) / r.model_file).string();
     if (!file.empty() && !fs::is_regular_file(file))
       throw Error("row " + r.key + ": model file " + file + " does not exist" +
-                  (it == config.model.end() ? " (--models names the folder, --model ROW=FILE a file)"
-                                            : ""));
+                  (it == config.model.end()
+                       ? " (--models names the folder, --model ROW=FILE a file)"
+                       : ""));
     modelOf[r.key] = file;
   }
 
@@ -152,8 +156,8 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
     }
   }
 
-  const std::string title = table == 1 ? "Table 1: the baselines and fsd"
-                                       : "Table 4: fsd's action chunk length H";
+  const std::string title =
+      table == 1 ? "Table 1: the baselines and fsd" : "Table 4: fsd's action chunk length H";
   std::string md = "# " + title + "\n\n";
   md += "- data set: " + config.data + "\n";
   for (const std::string& s : config.splits)
@@ -209,7 +213,8 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
                 std::to_string(c.summary["episodes"].get<long long>())});
       csv.addRow({split, r.key, r.policy, r.mode, modelOf.at(r.key),
                   std::to_string(c.summary["episodes"].get<long long>()), fixed(c.sr, 6),
-                  fixed(c.low, 6), fixed(c.high, 6), fixed(m["oracle_success_rate"].get<double>(), 6),
+                  fixed(c.low, 6), fixed(c.high, 6),
+                  fixed(m["oracle_success_rate"].get<double>(), 6),
                   fixed(m["spl"].get<double>(), 6), fixed(m["ne_m"].get<double>(), 6),
                   fixed(m["ndtw"].get<double>(), 6), fixed(m["collision_rate"].get<double>(), 6)});
       Json jr;
@@ -218,7 +223,8 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
       jr["policy"] = r.policy;
       jr["mode"] = r.mode;
       jr["model"] = modelOf.at(r.key);
-      jr["model_sha256"] = modelOf.at(r.key).empty() ? Json(nullptr) : Json(sha256File(modelOf.at(r.key)));
+      jr["model_sha256"] =
+          modelOf.at(r.key).empty() ? Json(nullptr) : Json(sha256File(modelOf.at(r.key)));
       jr["episodes"] = c.summary["episodes"];
       jr["metrics"] = m;
       jr["success_rate_ci95"] = c.summary["success_rate_ci95"];
@@ -239,10 +245,10 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
         if (learnedBaselines().count(key) && (best.empty() || c.sr > row.at(best).sr)) best = key;
       if (best.empty()) continue;
       const Cell &f = row.at("fsd"), &b = row.at(best);
-      const std::string line =
-          split + ": fsd (lockstep) SR " + pct(f.sr) + " % [" + pct(f.low) + ", " + pct(f.high) +
-          "] vs the best baseline, " + best + ", " + pct(b.sr) + " % [" + pct(b.low) + ", " +
-          pct(b.high) + "]: " + (b.sr > 0 ? fixed(f.sr / b.sr, 2) + "x" : std::string("baseline 0"));
+      const std::string line = split + ": fsd (lockstep) SR " + pct(f.sr) + " % [" + pct(f.low) +
+                               ", " + pct(f.high) + "] vs the best baseline, " + best + ", " +
+                               pct(b.sr) + " % [" + pct(b.low) + ", " + pct(b.high) + "]: " +
+                               (b.sr > 0 ? fixed(f.sr / b.sr, 2) + "x" : std::string("baseline 0"));
       md += (summary.empty() ? "\n" : "") + std::string("- ") + line + "\n";
       summary += (summary.empty() ? "" : "; ") + line;
     }

@@ -15,9 +15,13 @@ BaselinePolicy::BaselinePolicy(std::shared_ptr<const baselines::BaselineModel> m
                                std::uint64_t seed)
     : model_(std::move(model)), seed_(seed) {}
 
-std::string BaselinePolicy::name() const { return baselines::toString(model_->kind()); }
+std::string BaselinePolicy::name() const {
+  return baselines::toString(model_->kind());
+}
 
-bool BaselinePolicy::needsFrames() const { return model_->kind() != Kind::Random; }
+bool BaselinePolicy::needsFrames() const {
+  return model_->kind() != Kind::Random;
+}
 
 std::optional<worlds::CameraConfig> BaselinePolicy::camera() const {
   if (!needsFrames()) return std::nullopt;
@@ -51,11 +55,10 @@ std::optional<sim::Action> BaselinePolicy::act(const Observation& obs) {
   model_->normalization.state.normalize(tracker_.features().data(), state.data());
   nn::Mat<float> logits;
   if (net_) {
-    const int previous = tracker_.actions().empty()
-                             ? baselines::kStartAction
-                             : sim::actionId(tracker_.actions().back());
-    logits = net_->step(slow::imageColumn<float>(frame, model_->config().imageSize()), state,
-                        previous);
+    const int previous = tracker_.actions().empty() ? baselines::kStartAction
+                                                    : sim::actionId(tracker_.actions().back());
+    logits =
+        net_->step(slow::imageColumn<float>(frame, model_->config().imageSize()), state, previous);
   } else {
     logits = model_->reactive->logits(text_, frame, state);
   }
@@ -74,8 +77,8 @@ std::unique_ptr<Policy> makeBaselinePolicy(const std::string& name, const Policy
         baselines::BaselineModel::load(options.model_path));
   }
   if (name != baselines::toString(model->kind()))
-    throw Error(options.model_path + ": a model of policy '" +
-                baselines::toString(model->kind()) + "', not of '" + name + "'");
+    throw Error(options.model_path + ": a model of policy '" + baselines::toString(model->kind()) +
+                "', not of '" + name + "'");
   if (!options.dataset_vocab_path.empty() && model->kind() != Kind::Random)
     model::checkSameVocabulary(model->vocab,
                                instructions::Tokenizer::load(options.dataset_vocab_path),
@@ -95,8 +98,7 @@ bool registerBaselines() {
   for (Kind k : {Kind::Random, Kind::Reactive, Kind::Seq2Seq, Kind::Cma}) {
     const std::string name = baselines::toString(k);
     registerPolicy(
-        name, [name](const PolicyOptions& o) { return makeBaselinePolicy(name, o); },
-        loadBaseline);
+        name, [name](const PolicyOptions& o) { return makeBaselinePolicy(name, o); }, loadBaseline);
   }
   return true;
 }

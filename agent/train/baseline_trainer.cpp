@@ -109,10 +109,9 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
   } else {
     TrainData subset;
     subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
-    ck.normalization =
-        fitNormalization(subset, "train split" +
-                                     (options.data_label.empty() ? "" : " of " + options.data_label) +
-                                     ", " + std::to_string(E) + " episodes");
+    ck.normalization = fitNormalization(
+        subset, "train split" + (options.data_label.empty() ? "" : " of " + options.data_label) +
+                    ", " + std::to_string(E) + " episodes");
   }
   m.normalization = ck.normalization;
   const StageConfig& sc = config.stage1;
@@ -139,8 +138,9 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
     worlds::CameraConfig camera;
     camera.width = camera.height = S;
     const FrameStore frames = FrameStore::render(
-        data, episodeSet, camera, std::max(1, options.threads),
-        [&](long long d, long long t) { report({"frames", d, t, 0, 0}); });
+        data, episodeSet, camera, std::max(1, options.threads), [&](long long d, long long t) {
+          report({"frames", d, t, 0, 0});
+        });
     const int threads = std::max(1, options.threads);
     const nn::ParamList<float> params = m.params();
     nn::AdamW<float>::Config ac;
@@ -161,8 +161,8 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
     const auto runStart = Clock::now();
     for (; step < sc.steps; ++step) {
       const double lr = nn::warmupCosineLr(step, sc.warmup, sc.steps, sc.lr, sc.min_lr);
-      const auto refs = drawBatch(data, episodeSet, config, sc.episodes,
-                                  recurrent ? 1 : sc.samples, stageSeed, step);
+      const auto refs = drawBatch(data, episodeSet, config, sc.episodes, recurrent ? 1 : sc.samples,
+                                  stageSeed, step);
       std::vector<Group> groups(std::size_t(sc.episodes));
       double norm = 0;
       for (int g = 0; g < sc.episodes; ++g) {
@@ -281,11 +281,11 @@ namespace {
 TrainerFn baselineTrainer(Kind kind) {
   return [kind](const TrainData& data, const TrainConfig& config, const TrainOptions& options) {
     if (!config.baseline || config.baseline->kind != kind)
-      throw Error(std::string("train config: /baseline/policy: expected \"") +
-                  baselines::toString(kind) + "\" (fsdvln train --model " +
-                  baselines::toString(kind) + "), got " +
-                  (config.baseline ? std::string("\"") + baselines::toString(config.baseline->kind) + "\""
-                                   : std::string("no baseline (an fsd config)")));
+      throw Error(
+          std::string("train config: /baseline/policy: expected \"") + baselines::toString(kind) +
+          "\" (fsdvln train --model " + baselines::toString(kind) + "), got " +
+          (config.baseline ? std::string("\"") + baselines::toString(config.baseline->kind) + "\""
+                           : std::string("no baseline (an fsd config)")));
     const BaselineTrainResult r = trainBaseline(data, config, options);
     return TrainOutcome{r.steps, r.final_loss, r.finished};
   };

@@ -68,7 +68,6 @@ void addGrads(const std::vector<float>& g, const nn::ParamList<float>& list) {
 
 // ------------------------------------------------------------------------- the run folder
 
-
 std::string join(const std::string& dir, const char* name) {
   return (fs::path(dir) / name).string();
 }
@@ -185,6 +184,5 @@ void forGroups(int groups, int threads, const std::function<void(int, int)>& fn)
   po.threads = threads;
   parallelEpisodes(groups, po, [&](int w, long long g) { fn(int(g), w); });
 }
-
 
 }  // namespace fsd::agent::train

@@ -86,6 +86,9 @@ TEST_CASE("train --model trains a baseline that eval and table 1 then fly [gl]")
   const auto rnd =
       runFsdvln("train --data " + ds + " --model random --quiet --out " + (dir / "rnd"));
   REQUIRE(rnd.exit_code == 0);
+  const auto info = runFsdvln("model info " + (dir / "s2s/model.safetensors"));
+  CHECK(info.exit_code == 0);
+  CHECK(info.out.find("(fsdvln.baseline_model/1)\npolicy         seq2seq\n") != std::string::npos);
   const auto ev =
       runFsdvln("eval --data " + ds + "/val_seen.jsonl --policy seq2seq --model " +
                 (dir / "s2s/model.safetensors") + " --limit 2 --quiet --out " + (dir / "ev"));

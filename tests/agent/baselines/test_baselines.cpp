@@ -68,13 +68,7 @@ TEST_CASE("seq2seq and cma: every parameter's gradient against finite difference
     GradCheck gc([&] { return net.forward(in); }, [&](const M& dy) { net.backward(dy); }, params);
     gc.run();
     gc.checkParams();
-    // The single-head attention's key bias shifts every score of a query alike (gradient 0);
-    // everything else is reached.
-    for (const auto& p : params) {
-      INFO(p.name);
-      const bool keyBias = p.name.size() > 7 && p.name.compare(p.name.size() - 7, 7, ".k.bias") == 0;
-      REQUIRE(p.param->grad.isZero() == keyBias);
-    }
+    fsd::nn::test::requireEveryGradientButKeyBiases(params);
   }
 }
 
@@ -94,8 +88,7 @@ TEST_CASE("reactive: the slow system and the head against finite differences",
   gc.checkParams();
 }
 
-TEST_CASE("recurrent inference step by step gives the training pass's logits",
-          "[baselines]") {
+TEST_CASE("recurrent inference step by step gives the training pass's logits", "[baselines]") {
   for (Kind kind : {Kind::Seq2Seq, Kind::Cma}) {
     INFO(toString(kind));
     RecurrentNet<double> net(tiny(kind), 9);
@@ -128,8 +121,7 @@ TEST_CASE("reactive inference gives the training pass's logits", "[baselines]") 
   const fsd::agent::slow::RgbView frame{bytes.data(), 8, 8, 0};
   const M state = randomMat(rng, fsd::agent::fast::kStateDim, 1);
   const std::vector<int> tokens = {2, 5, 7, 3};
-  const M train =
-      net.forward(tokens, fsd::agent::slow::imageColumn<double>(frame, 8), state);
+  const M train = net.forward(tokens, fsd::agent::slow::imageColumn<double>(frame, 8), state);
   const M infer = net.logits(net.slow.encodeText(tokens), frame, state);
   REQUIRE((train - infer).cwiseAbs().maxCoeff() < 1e-9);
 }
@@ -163,9 +155,9 @@ TEST_CASE("baseline model files round-trip every kind and refuse bad ones", "[ba
   r.save(zero);
   REQUIRE_THROWS_WITH(BaselineModel::load(zero),
                       Catch::Contains("random.stop_probability: expected a probability"));
-  REQUIRE_THROWS_WITH(parseConfig(R"({"schema": "fsdvln.baseline_config/1", "policy": "lstm"})",
-                                  "c.json"),
-                      Catch::Contains("c.json") && Catch::Contains("/policy"));
+  REQUIRE_THROWS_WITH(
+      parseConfig(R"({"schema": "fsdvln.baseline_config/1", "policy": "lstm"})", "c.json"),
+      Catch::Contains("c.json") && Catch::Contains("/policy"));
   REQUIRE_THROWS_WITH(
       parseConfig(R"({"schema": "fsdvln.baseline_config/1", "policy": "cma", "hidden": 3})",
                   "c.json"),

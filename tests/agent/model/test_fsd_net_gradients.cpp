@@ -37,11 +37,5 @@ TEST_CASE("Whole agent gradients: slow system -> VL_sf -> fast system", "[model]
   GradCheck gc([&] { return net.forward(b); }, [&](const M& dy) { net.backward(dy); }, params);
   gc.run();
   gc.checkParams();
-  // Every parameter of both systems is reached, but for the attention keys' biases: adding
-  // q . b_k to all scores of a query leaves its softmax as it is, so their gradient is 0.
-  for (const auto& p : params) {
-    INFO(p.name);
-    const bool keyBias = p.name.size() > 7 && p.name.compare(p.name.size() - 7, 7, ".k.bias") == 0;
-    REQUIRE(p.param->grad.isZero() == keyBias);
-  }
+  fsd::nn::test::requireEveryGradientButKeyBiases(params);
 }

@@ -26,6 +26,16 @@ inline void randomize(const ParamList<double>& params, Rng& rng, double scale = 
       p.param->value.data()[i] = scale * rng.uniform(-1, 1);
 }
 
+// Every parameter has a non-zero gradient but the attention keys' biases: adding q . b_k to
+// all scores of a query leaves its softmax as it is, so theirs is 0.
+inline void requireEveryGradientButKeyBiases(const ParamList<double>& params) {
+  for (const auto& p : params) {
+    INFO(p.name);
+    const bool keyBias = p.name.size() > 7 && p.name.compare(p.name.size() - 7, 7, ".k.bias") == 0;
+    REQUIRE(p.param->grad.isZero() == keyBias);
+  }
+}
+
 class GradCheck {
  public:
   GradCheck(std::function<M()> forward, std::function<void(const M&)> backward,

@@ -7,6 +7,7 @@
 #include "agent/train/baseline_trainer.h"
 #include "agent/train/frames.h"
 #include "core/error.h"
+#include "fork_data.h"
 #include "support/support.h"
 #include "worlds/world_json.h"
 
@@ -16,40 +17,8 @@ using fsd::sim::Action;
 
 namespace {
 
-// The fork episodes of test_trainer.cpp: "X, then Y, then stop" from one start; without the
-// instruction at most 15 of the 27 actions can be right.
 train::TrainData forkData() {
-  const std::vector<std::pair<const char*, Action>> moves = {{"fly forward", Action::Forward9},
-                                                             {"turn left", Action::TurnLeft},
-                                                             {"climb", Action::Ascend}};
-  std::vector<fsd::sim::Episode> eps;
-  for (const auto& [xt, xa] : moves)
-    for (const auto& [yt, ya] : moves) {
-      fsd::sim::Episode e;
-      e.episode_id = "fork_" + std::to_string(eps.size());
-      e.world = "park";
-      e.instruction = std::string(xt) + ", then " + yt + ", then stop";
-      e.start = {{0, 0, 50}, 0};
-      e.reference_actions = {xa, ya, Action::Stop};
-      fsd::sim::FilePose p = e.start;
-      e.reference_path.push_back(p);
-      for (Action a : {xa, ya}) {
-        const auto fx = fsd::sim::actionEffect(a);
-        const double yaw = fsd::worlds::degToRad(p.yaw_deg);
-        p.position.x += fx.forward_m * std::cos(yaw);
-        p.position.y += fx.forward_m * std::sin(yaw);
-        p.position.z += fx.up_m;
-        p.yaw_deg += fx.yaw_deg;
-        e.reference_path.push_back(p);
-      }
-      e.goal = {p.position, 20};
-      eps.push_back(e);
-    }
-  std::vector<std::string> texts;
-  for (const auto& e : eps) texts.push_back(e.instruction);
-  return train::makeTrainData(eps,
-                              {{"park", fsd::worlds::loadWorld(fsd::test::exampleWorld("park"))}},
-                              fsd::instructions::Tokenizer::build(texts), 256);
+  return fsd::test::forkData(256);
 }
 
 train::TrainConfig config(const std::string& policy) {
@@ -180,7 +149,8 @@ TEST_CASE("baseline configs: presets, round trip, and the policy checked") {
                     Catch::Contains("/baseline"));
   CHECK_THROWS_WITH(
       train::parseTrainConfig(
-          R"({"schema": "fsdvln.train_config/1", "baseline": {"policy": "cma", "dim": 2}})", "t.json"),
+          R"({"schema": "fsdvln.train_config/1", "baseline": {"policy": "cma", "dim": 2}})",
+          "t.json"),
       Catch::Contains("t.json") && Catch::Contains("/baseline/dim"));
   CHECK_FALSE(std::filesystem::exists(dir / "run"));
 }
