@@ -23,8 +23,8 @@ std::string baselineInfoText(const BaselineModel& model, const std::string& file
       fields += (fields.empty() ? "" : ", ") + key + " " + value.dump();
   line("config", fields);
   const std::int64_t total = model.parameterCount();
-  line("parameters", std::to_string(total) + " (" + fixed(double(total) * 4 / 1e6, 2) +
-                         " MB as F32)");
+  line("parameters",
+       std::to_string(total) + " (" + fixed(double(total) * 4 / 1e6, 2) + " MB as F32)");
   if (model.kind() == Kind::Random)
     line("stop", "probability " + fixed(model.stopProbability(), 6) + " per action");
   line("normalization", "source " + model.normalization.source);
@@ -39,8 +39,8 @@ std::string baselineInfoJson(const BaselineModel& model, const std::string& file
   doc["provenance"] = json::parse(model.provenance, file + " (metadata \"provenance\")");
   doc["vocab_size"] = model.vocab.size();
   doc["config"] = configToJson(model.config());
-  doc["parameters"] = json::Json::array({{{"part", toString(model.kind())},
-                                          {"params", model.parameterCount()}}});
+  doc["parameters"] =
+      json::Json::array({{{"part", toString(model.kind())}, {"params", model.parameterCount()}}});
   doc["total_parameters"] = model.parameterCount();
   doc["normalization"] = fast::normalizationToJson(model.normalization);
   return doc.dump() + "\n";

@@ -209,7 +209,7 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
       t.addRow({r.label, pct(c.sr) + " [" + pct(c.low) + ", " + pct(c.high) + "]",
                 pct(m["oracle_success_rate"].get<double>()), fixed(m["spl"].get<double>(), 3),
                 fixed(m["ne_m"].get<double>(), 1), fixed(m["ndtw"].get<double>(), 3),
-                pct(m["collision_rate"].get<double>()) + " %",
+                pct(m["collision_rate"].get<double>()),
                 std::to_string(c.summary["episodes"].get<long long>())});
       csv.addRow({split, r.key, r.policy, r.mode, modelOf.at(r.key),
                   std::to_string(c.summary["episodes"].get<long long>()), fixed(c.sr, 6),

@@ -192,6 +192,8 @@ LossRun loadLossRun(const std::string& dir, StageFilter filter) {
       if (*loss != "mse" && *loss != "tw_mse") r.failAt("loss", "\"mse\" or \"tw_mse\"");
       run.loss_kind = *loss;
     }
+    // A baseline's run minimises a cross-entropy, whatever its (fsd) loss field says.
+    if (j.is_object() && j.contains("baseline")) run.loss_kind = "cross_entropy";
     // The rest of the file is the trainer's: not read here, so not warned about either.
   }
   return run;
@@ -232,7 +234,10 @@ std::vector<LossSummary> writeLossFigure(const std::vector<LossRun>& runs,
     chart::Panel p;
     std::string name = run.name.size() > 40 ? run.name.substr(0, 37) + "..." : run.name;
     p.title = "(" + std::string(1, static_cast<char>('a' + k % 26)) + ") " + name;
-    if (!run.loss_kind.empty()) p.title += run.loss_kind == "mse" ? ", MSE" : ", TW-MSE";
+    if (!run.loss_kind.empty())
+      p.title += run.loss_kind == "mse"             ? ", MSE"
+                 : run.loss_kind == "cross_entropy" ? ", cross-entropy"
+                                                    : ", TW-MSE";
     p.y = y;
     const double first = static_cast<double>(run.rows.front().step);
     const double last = static_cast<double>(run.rows.back().step);

@@ -52,7 +52,8 @@ std::optional<StageFilter> parseStageFilter(const std::string& word);
 // "mse" or "tw_mse", names the panel).
 struct LossRun {
   std::string dir, name;  // name: the folder's last component
-  std::string loss_kind;  // "mse", "tw_mse" or empty without train_config.json
+  // "mse", "tw_mse", "cross_entropy" (a baseline), or empty without train_config.json
+  std::string loss_kind;
   std::vector<LossRow> rows;
 };
 // Throws fsd::Error naming RUN/loss.csv (missing, malformed, or no row of the stage `filter`

@@ -57,7 +57,7 @@ TEST_CASE("bench agent --quick gives every agent figure at both sizes", "[tools]
                                           "agent.fast_ms", "agent.fast_cached_ms", "agent.text_ms",
                                           "agent.slow_ms", "agent.fast_ms", "agent.fast_cached_ms",
                                           "agent.lockstep_decision_ms", "agent.async_decision_ms",
-                                          "agent.async_decision_ms"});
+                                          "agent.async_decision_ms", "agent.eval_min_per_1000"});
   CHECK(doc["results"][0]["params"]["size"] == nlohmann::json::array({96, 96}));
   CHECK(doc["results"][1]["params"]["threads"] == 1);
   CHECK(doc["results"][1]["params"]["text_tokens"] == 119);
@@ -68,5 +68,10 @@ TEST_CASE("bench agent --quick gives every agent figure at both sizes", "[tools]
   CHECK(doc["results"][10]["params"]["fresh"] == "no");
   CHECK(doc["results"][11]["params"]["fresh"] == "yes");
   CHECK(doc["results"][10]["params"]["time_scale"] == 0.01);
+  // The evaluation's speed: fsd lockstep with frames on 2 threads, the mean steps beside it.
+  CHECK(doc["results"][12]["params"]["episodes"] == 3);
+  CHECK(doc["results"][12]["params"]["threads"] == 2);
+  CHECK(doc["results"][12]["params"]["steps_mean"].get<double>() > 1);
+  CHECK(doc["results"][12]["value"].get<double>() > 0);
   CHECK(doc["results"][9]["repeats"].get<int>() > 10);  // actions measured
 }

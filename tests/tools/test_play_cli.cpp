@@ -166,7 +166,18 @@ TEST_CASE("play: Ctrl-C mid-flight joins the runtime's threads and leaves no dum
     execl("/bin/sh", "sh", "-c", ("exec " + cmd).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  // Interrupt once the run has begun (its staging folder exists: the handler is in place by
+  // then), however long a loaded machine takes to get there, and a second into the flight.
+  const auto isStaging = [&] {
+    for (const auto& e : fs::directory_iterator(out.parent_path()))
+      if (e.path().filename().string().find("." + out.filename().string() + ".partial") !=
+          std::string::npos)
+        return true;
+    return false;
+  };
+  for (int i = 0; i < 600 && !isStaging(); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   kill(pid, SIGINT);
   int status = 0;
   const auto t0 = std::chrono::steady_clock::now();
