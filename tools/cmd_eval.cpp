@@ -32,8 +32,11 @@ void setupEval(CLI::App& parent) {
   cmd->add_option("--data", c.data,
                   "episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl")
       ->required();
-  cmd->add_option("--policy", c.policy, "a registered policy: fsd, oracle, blind, random, seq2seq, cma, reactive, ...")->required();
-  cmd->add_option("--model", c.model, "the policy's model file (fsd, blind and the baselines need one)");
+  cmd->add_option("--policy", c.policy,
+                  "a registered policy: fsd, oracle, blind, random, seq2seq, cma, reactive, ...")
+      ->required();
+  cmd->add_option("--model", c.model,
+                  "the policy's model file (fsd, blind and the baselines need one)");
   cmd->add_option("--threads", c.threads, "worker threads (the result does not depend on it)")
       ->capture_default_str()
       ->check(fsd::tools::integerFrom(1, 64));
