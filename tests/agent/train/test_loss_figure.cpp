@@ -165,6 +165,12 @@ TEST_CASE("loss figure: a panel per run, the stage filter and config's loss name
   CHECK(b.name == "b");
   CHECK(b.loss_kind == "tw_mse");
   CHECK(b.rows.size() == 1);
+  // A baseline's run minimises a cross-entropy, whatever the fsd loss field beside it says.
+  std::filesystem::create_directories(dir / "c");
+  std::ofstream(dir / "c/loss.csv") << kHeader << "1,1,0.5,0,0,0\n";
+  std::ofstream(dir / "c/train_config.json")
+      << R"({"loss": "tw_mse", "baseline": {"policy": "cma"}})";
+  CHECK(train::loadLossRun(dir / "c", train::StageFilter::All).loss_kind == "cross_entropy");
 
   const std::string png = dir / "f.png";
   const auto summaries = train::writeLossFigure({a, b}, {}, png);
