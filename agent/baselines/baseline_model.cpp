@@ -46,35 +46,20 @@ std::int64_t BaselineModel::parameterCount() const {
 }
 
 void BaselineModel::save(const std::string& path) const {
-  std::map<std::string, std::string> meta;
-  meta["fsdvln"] = kBaselineModelSchema;
-  meta["config"] = configJson(config_);
-  meta["normalization"] = fast::normalizationJson(normalization);
-  meta["vocab"] = vocab.toJson();
-  meta["provenance"] = provenance;
+  const auto meta = model::modelMetadata(kBaselineModelSchema, configJson(config_), normalization,
+                                         vocab, provenance);
   const nn::ParamList<float> p = const_cast<BaselineModel*>(this)->params();
   model::modelFileStep([&] { nn::saveModel(path, p, meta); });
 }
 
 BaselineModel BaselineModel::load(const std::string& path) {
-  using model::metadataLabel;
-  using model::requireMetadata;
-  const std::map<std::string, std::string> meta =
-      model::modelFileStep([&] { return nn::readSafetensors(path).metadata; });
-  model::requireSchema(meta, path, kBaselineModelSchema, "a baseline model file");
-  const Config config =
-      parseConfig(requireMetadata(meta, path, "config"), metadataLabel(path, "config"));
-  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(
-      requireMetadata(meta, path, "vocab"), metadataLabel(path, "vocab"));
-  fast::Normalization norm = fast::parseNormalization(requireMetadata(meta, path, "normalization"),
-                                                      metadataLabel(path, "normalization"));
-  const std::string& provenance = requireMetadata(meta, path, "provenance");
-  if (!json::parse(provenance, metadataLabel(path, "provenance")).is_object())
-    throw Error(metadataLabel(path, "provenance") + ": expected a JSON object");
-  BaselineModel m(config, std::move(vocab));
-  m.normalization = std::move(norm);
-  m.provenance = provenance;
-  if (model::modelFileStep([&] { return nn::loadModel(path, m.params()); }) != meta)
+  model::ModelFileMetadata meta =
+      model::readModelMetadata(path, kBaselineModelSchema, "a baseline model file");
+  const Config config = parseConfig(meta.config, model::metadataLabel(path, "config"));
+  BaselineModel m(config, std::move(meta.vocab));
+  m.normalization = std::move(meta.normalization);
+  m.provenance = meta.provenance;
+  if (model::modelFileStep([&] { return nn::loadModel(path, m.params()); }) != meta.raw)
     throw Error(path + ": the file changed while it was being read");
   if (config.kind == Kind::Random) {
     const double p = m.stopProbability();

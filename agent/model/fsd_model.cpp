@@ -53,36 +53,21 @@ FsdModel FsdModel::initialized(const Config& config, instructions::Tokenizer voc
 }
 
 void FsdModel::save(const std::string& path) const {
-  std::map<std::string, std::string> meta;
-  meta["fsdvln"] = kModelSchema;
-  meta["config"] = configJson(config_);
-  meta["normalization"] = fast::normalizationJson(normalization);
-  meta["vocab"] = vocab.toJson();
-  meta["provenance"] = provenance;
+  const auto meta =
+      modelMetadata(kModelSchema, configJson(config_), normalization, vocab, provenance);
   // params() lists pointers for training; saving only reads through them.
   const nn::ParamList<float> params = const_cast<FsdNet<float>&>(net).params();
   modelFileStep([&] { nn::saveModel(path, params, meta); });
 }
 
 FsdModel FsdModel::load(const std::string& path) {
-  const std::map<std::string, std::string> meta =
-      modelFileStep([&] { return nn::readSafetensors(path).metadata; });
-  requireSchema(meta, path, kModelSchema, "an agent model file");
-  const Config config =
-      parseConfig(requireMetadata(meta, path, "config"), metadataLabel(path, "config"));
-  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(
-      requireMetadata(meta, path, "vocab"), metadataLabel(path, "vocab"));
-  fast::Normalization norm = fast::parseNormalization(requireMetadata(meta, path, "normalization"),
-                                                      metadataLabel(path, "normalization"));
-  const std::string& provenance = requireMetadata(meta, path, "provenance");
-  const std::string provenanceLabel = metadataLabel(path, "provenance");
-  if (!json::parse(provenance, provenanceLabel).is_object())
-    throw Error(provenanceLabel + ": expected a JSON object");
+  ModelFileMetadata meta = readModelMetadata(path, kModelSchema, "an agent model file");
+  const Config config = parseConfig(meta.config, metadataLabel(path, "config"));
   // The architecture comes from the file's own config; its tensors must fit it exactly.
-  FsdModel m(config, std::move(vocab));
-  m.normalization = std::move(norm);
-  m.provenance = provenance;
-  if (modelFileStep([&] { return nn::loadModel(path, m.net.params()); }) != meta)
+  FsdModel m(config, std::move(meta.vocab));
+  m.normalization = std::move(meta.normalization);
+  m.provenance = meta.provenance;
+  if (modelFileStep([&] { return nn::loadModel(path, m.net.params()); }) != meta.raw)
     throw Error(path + ": the file changed while it was being read");
   return m;
 }

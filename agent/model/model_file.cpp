@@ -1,6 +1,8 @@
 #include "agent/model/model_file.h"
 
-#include "core/text.h"
+#include "agent/fast/normalization_json.h"
+#include "agent/nn/safetensors.h"
+#include "core/json_reader.h"
 
 namespace fsd::agent::model {
 
@@ -25,6 +27,36 @@ void requireSchema(const std::map<std::string, std::string>& meta, const std::st
   if (it->second != schema)
     throw Error(path + ": __metadata__/fsdvln: expected \"" + schema + "\", got \"" +
                 printable(it->second, 200) + "\"");
+}
+
+std::map<std::string, std::string> modelMetadata(const char* schema, const std::string& config,
+                                                 const fast::Normalization& normalization,
+                                                 const instructions::Tokenizer& vocab,
+                                                 const std::string& provenance) {
+  std::map<std::string, std::string> meta;
+  meta["fsdvln"] = schema;
+  meta["config"] = config;
+  meta["normalization"] = fast::normalizationJson(normalization);
+  meta["vocab"] = vocab.toJson();
+  meta["provenance"] = provenance;
+  return meta;
+}
+
+ModelFileMetadata readModelMetadata(const std::string& path, const char* schema,
+                                    const std::string& what) {
+  std::map<std::string, std::string> raw =
+      modelFileStep([&] { return nn::readSafetensors(path).metadata; });
+  requireSchema(raw, path, schema, what);
+  const std::string config = requireMetadata(raw, path, "config");
+  instructions::Tokenizer vocab = instructions::Tokenizer::fromJson(
+      requireMetadata(raw, path, "vocab"), metadataLabel(path, "vocab"));
+  fast::Normalization norm = fast::parseNormalization(requireMetadata(raw, path, "normalization"),
+                                                      metadataLabel(path, "normalization"));
+  const std::string provenance = requireMetadata(raw, path, "provenance");
+  const std::string provenanceLabel = metadataLabel(path, "provenance");
+  if (!json::parse(provenance, provenanceLabel).is_object())
+    throw Error(provenanceLabel + ": expected a JSON object");
+  return {std::move(raw), config, std::move(vocab), std::move(norm), provenance};
 }
 
 void checkSameVocabulary(const instructions::Tokenizer& mine, const instructions::Tokenizer& other,

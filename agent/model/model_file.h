@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "agent/fast/actions.h"
 #include "core/error.h"
 #include "instructions/tokenizer.h"
 
@@ -32,6 +33,24 @@ auto modelFileStep(F&& f) {
     throw Error(e.what());
   }
 }
+
+// The metadata entries every model file has, written by modelMetadata and read back checked by
+// readModelMetadata; the config text is the caller's to parse (its own schema).
+struct ModelFileMetadata {
+  std::map<std::string, std::string> raw;  // as read: loadModel's must equal it
+  std::string config;
+  instructions::Tokenizer vocab;
+  fast::Normalization normalization;
+  std::string provenance;  // a JSON object's text
+};
+std::map<std::string, std::string> modelMetadata(const char* schema, const std::string& config,
+                                                 const fast::Normalization& normalization,
+                                                 const instructions::Tokenizer& vocab,
+                                                 const std::string& provenance);
+// The file's metadata: its schema (requireSchema), config, vocab, normalization and provenance
+// entries present and well-formed; one-line fsd::Error naming the file and the entry otherwise.
+ModelFileMetadata readModelMetadata(const std::string& path, const char* schema,
+                                    const std::string& what);
 
 // Throws fsd::Error "MODEL_LABEL: vocabulary differs from OTHER_LABEL's: ..." unless `other`
 // lists the same tokens in the same order as `mine`.
