@@ -38,17 +38,6 @@ struct Job {
   long long index_in_split = 0;
 };
 
-// Unique file names under worlds/: the source's name, "-2", "-3" ... on a clash.
-std::string worldFileName(const std::string& source, std::vector<std::string>& taken) {
-  const fs::path p(source);
-  std::string name = p.filename().string();
-  for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k) {
-    name = p.stem().string() + "-" + std::to_string(k) + p.extension().string();
-  }
-  taken.push_back(name);
-  return "worlds/" + name;
-}
-
 long long roundCount(double x) {
   return static_cast<long long>(std::llround(x));
 }
@@ -96,6 +85,16 @@ void add(BuildCounters& a, const BuildCounters& b) {
 }
 
 }  // namespace
+
+std::string worldFileName(const std::string& source, std::vector<std::string>& taken) {
+  const fs::path p(source);
+  std::string name = p.filename().string();
+  for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k) {
+    name = p.stem().string() + "-" + std::to_string(k) + p.extension().string();
+  }
+  taken.push_back(name);
+  return "worlds/" + name;
+}
 
 const FolderKind& datasetKind() {
   static const FolderKind kind{

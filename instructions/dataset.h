@@ -31,6 +31,10 @@ inline constexpr long long kMaxDatasetEpisodes = 200000;
 // nothing else than what a build writes.
 const FolderKind& datasetKind();
 
+// A unique file name under worlds/ for a copy of world file `source` in a self-contained folder:
+// "worlds/" + the source's name, "-2", "-3" ... on a clash with `taken` (which it joins).
+std::string worldFileName(const std::string& source, std::vector<std::string>& taken);
+
 struct DatasetConfig {
   std::vector<std::string> worlds;  // world files
   long long episodes = 1000;        // in all splits together

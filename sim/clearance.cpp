@@ -96,4 +96,74 @@ double ClearanceIndex::nearest(Vec3 p, int* primitive) const {
   return best;
 }
 
+namespace {
+// The smallest distance from a box to another, 0 when they overlap.
+double aabbGap(const worlds::Aabb& u, const worlds::Aabb& v) {
+  const double dx = std::max({u.min.x - v.max.x, v.min.x - u.max.x, 0.0});
+  const double dy = std::max({u.min.y - v.max.y, v.min.y - u.max.y, 0.0});
+  const double dz = std::max({u.min.z - v.max.z, v.min.z - u.max.z, 0.0});
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+}  // namespace
+
+double ClearanceIndex::segmentClearance(Vec3 a, Vec3 b, double reach, Vec3* at, int* primitive,
+                                        double growth) const {
+  double best = std::numeric_limits<double>::infinity();
+  int best_i = -1;
+  Vec3 best_at = a;
+  if (!grid_.empty() && reach > 0) {
+    const worlds::Aabb seg{{std::min(a.x, b.x), std::min(a.y, b.y), std::min(a.z, b.z)},
+                           {std::max(a.x, b.x), std::max(a.y, b.y), std::max(a.z, b.z)}};
+    const bool bounded = std::isfinite(reach);
+    const double pad = bounded ? reach + std::max(0.0, growth) : 0;
+    // Unbounded reach: every primitive (the cells would be the whole grid anyway).
+    std::vector<int> candidates;
+    if (bounded) {
+      const int ix0 = grid_.cellX(seg.min.x - pad), ix1 = grid_.cellX(seg.max.x + pad);
+      const int iy0 = grid_.cellY(seg.min.y - pad), iy1 = grid_.cellY(seg.max.y + pad);
+      for (int iy = iy0; iy <= iy1; ++iy)
+        for (int ix = ix0; ix <= ix1; ++ix)
+          for (int i : grid_.cell(ix, iy)) candidates.push_back(i);
+      std::sort(candidates.begin(), candidates.end());
+      candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    } else {
+      candidates.resize(primitives_.size());
+      for (std::size_t i = 0; i < candidates.size(); ++i) candidates[i] = static_cast<int>(i);
+    }
+    const Vec3 d = b - a;
+    const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    constexpr double kTolerance = 1e-4;  // metres along the segment: the distance is 1-Lipschitz
+    constexpr double kGolden = 0.6180339887498949;
+    for (int i : candidates) {
+      const worlds::Primitive& prim = primitives_[static_cast<std::size_t>(i)];
+      const double gap = aabbGap(worlds::boundsOf(prim), seg);
+      if (gap - growth >= std::min(best, reach)) continue;
+      auto f = [&](double t) { return worlds::distance(prim, a + d * t) - growth * t; };
+      double lo = 0, hi = 1, t = 0, ft = f(0);
+      if (length > kTolerance) {
+        double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
+        double f1 = f(x1), f2 = f(x2);
+        while ((hi - lo) * length > kTolerance) {
+          if (f1 <= f2) {
+            hi = x2, x2 = x1, f2 = f1;
+            x1 = hi - kGolden * (hi - lo), f1 = f(x1);
+          } else {
+            lo = x1, x1 = x2, f1 = f2;
+            x2 = lo + kGolden * (hi - lo), f2 = f(x2);
+          }
+        }
+        t = f1 <= f2 ? x1 : x2, ft = std::min(f1, f2);
+        // The ends themselves, which the bracket only approaches.
+        if (const double f0 = f(0); f0 <= ft) t = 0, ft = f0;
+        if (const double fe = f(1); fe < ft) t = 1, ft = fe;
+      }
+      if (ft < best) best = ft, best_i = i, best_at = a + d * t;
+    }
+  }
+  if (best >= reach) best_i = -1;
+  if (at) *at = best_at;
+  if (primitive) *primitive = best_i;
+  return best;
+}
+
 }  // namespace fsd::sim

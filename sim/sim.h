@@ -10,6 +10,7 @@
 #include "sim/collision_world.h"
 #include "sim/episode.h"
 #include "sim/metrics.h"
+#include "sim/move_safety.h"
 #include "sim/occupancy.h"
 #include "sim/simulator.h"
 #include "sim/step_record.h"

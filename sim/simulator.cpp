@@ -131,26 +131,40 @@ void Simulator::addHoverTime(double seconds) {
 }
 
 const StepRecord& Simulator::step(Action action) {
+  return move(action, nullptr);
+}
+
+const StepRecord& Simulator::step(Action action, const MoveDisturbance& disturbance) {
+  return move(action, &disturbance);
+}
+
+const StepRecord& Simulator::move(Action action, const MoveDisturbance* disturbance) {
   if (records_.empty()) throw Error("simulator: step() before reset()");
   if (done()) {
     throw Error(std::string("simulator: the episode has ended (") +
                 toString(records_.back().reason) + ")");
   }
   const int index = static_cast<int>(records_.size());
-  const ActionEffect e = actionEffect(action);
   std::optional<Contact> contact;
   EndReason reason = EndReason::None;
 
   const PlannedMove plan = planMove(config_, position_, yaw_deg_, action);
+  Vec3 target = plan.position;
+  double yaw = plan.yaw_deg;
+  if (disturbance && action != Action::Stop) {
+    target = target + disturbance->offset_m;
+    yaw = worlds::wrapDeg(yaw + disturbance->yaw_deg);
+  }
   if (action == Action::Stop) {
     reason = EndReason::Stop;
-  } else if (e.yaw_deg != 0) {
-    yaw_deg_ = plan.yaw_deg;
+  } else if (target.x == position_.x && target.y == position_.y && target.z == position_.z) {
+    yaw_deg_ = yaw;  // a turn, undisturbed: nothing moves, nothing to sweep
     sim_time_ += plan.duration_s;
   } else {
-    const MoveCheck check = collision_.checkMove(position_, plan.position);
+    const MoveCheck check = collision_.checkMove(position_, target);
     if (check.free) {
-      position_ = plan.position;
+      position_ = target;
+      yaw_deg_ = yaw;
       sim_time_ += plan.duration_s;
       if (!inBounds(position_)) reason = EndReason::OutOfBounds;
     } else {
@@ -167,6 +181,9 @@ const StepRecord& Simulator::step(Action action) {
   r.contact = std::move(contact);
   r.done = reason != EndReason::None;
   r.reason = reason;
+  if (disturbance && action != Action::Stop) {
+    r.faults = StepFaults{disturbance->offset_m, disturbance->yaw_deg, 0};
+  }
   records_.push_back(std::move(r));
   return records_.back();
 }

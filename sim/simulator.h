@@ -48,6 +48,14 @@ struct PlannedMove {
 PlannedMove planMove(const SimulatorConfig& config, const worlds::Vec3& position, double yaw_deg,
                      Action action);
 
+// A disturbance of one move (actuation noise, wind; agent/runtime/faults.h): the UAV ends
+// `offset_m` away from where the action takes it and `yaw_deg` off its heading. A turn with an
+// offset drifts: it is swept like any move. A stop ignores it.
+struct MoveDisturbance {
+  worlds::Vec3 offset_m;
+  double yaw_deg = 0;
+};
+
 class Simulator {
  public:
   using Config = SimulatorConfig;
@@ -71,6 +79,8 @@ class Simulator {
 
   // Executes one action; after the end it throws fsd::Error (callers count ignored actions).
   const StepRecord& step(Action action);
+  // The same, disturbed; the record carries the disturbance (StepRecord::faults).
+  const StepRecord& step(Action action, const MoveDisturbance& disturbance);
   // The clock also runs while the UAV hovers waiting for a decision.
   void addHoverTime(double seconds);
 
@@ -100,6 +110,7 @@ class Simulator {
 
  private:
   StepRecord recordHere(int step, std::optional<Action> action) const;
+  const StepRecord& move(Action action, const MoveDisturbance* disturbance);
 
   Config config_;
   worlds::World world_;

@@ -23,6 +23,24 @@ struct Contact {
   std::string building;  // the building's id, or "ground"
 };
 
+// The safety shield's replacement of a move (agent/runtime/shield.h): what the policy proposed,
+// why it was refused (a sim::Hazard word: "collision", "clearance", "altitude") and the least
+// clearance to a building along the refused move (within the shield's margin, else the margin).
+struct ShieldIntervention {
+  Action proposed = Action::Stop;
+  std::string reason;
+  double min_clearance_m = 0;
+};
+
+// What injected faults did at a step (agent/runtime/faults.h): the displacement and yaw error
+// of the move (actuation noise and wind together), and how many steps old the frame was that
+// the policy decided this step's action on (0: the waypoint's own; dropped or stalled frames).
+struct StepFaults {
+  worlds::Vec3 offset_m;
+  double yaw_deg = 0;
+  int frame_age_steps = 0;
+};
+
 struct StepRecord {
   int step = 0;
   std::optional<Action> action;  // none for step 0
@@ -42,6 +60,10 @@ struct StepRecord {
   // seconds the UAV hovered there waiting for it (in sim_time_s already).
   std::optional<long long> vlsf_age_steps;
   std::optional<double> hover_s;
+  // Safety runs (written only when set): the shield's replacement of this record's action, and
+  // the faults injected into it.
+  std::optional<ShieldIntervention> intervention;
+  std::optional<StepFaults> faults;
 };
 
 // One compact JSON object, fields in the order of DESIGN.md; lengths rounded to the micrometre

@@ -63,6 +63,16 @@ json::Json stepRecordToJson(const StepRecord& r) {
   // Added fields (docs/formats.md): only the dual-system runtime's records carry them.
   if (r.vlsf_age_steps) j["vlsf_age_steps"] = *r.vlsf_age_steps;
   if (r.hover_s) j["hover_s"] = roundForFile(*r.hover_s);
+  if (r.intervention) {
+    j["intervention"] = {{"proposed", toString(r.intervention->proposed)},
+                         {"reason", r.intervention->reason},
+                         {"min_clearance_m", roundForFile(r.intervention->min_clearance_m)}};
+  }
+  if (r.faults) {
+    j["faults"] = {{"offset_m", vec3(r.faults->offset_m)},
+                   {"yaw_deg", roundForFile(r.faults->yaw_deg)},
+                   {"frame_age_steps", r.faults->frame_age_steps}};
+  }
   return j;
 }
 

@@ -26,6 +26,7 @@ class BlankFramesPolicy : public Policy {
   void reset(const PolicyContext& context) override { inner_->reset(context); }
   std::optional<sim::Action> act(const Observation& observation) override;
   std::optional<std::uint64_t> vlsfVersion() const override { return inner_->vlsfVersion(); }
+  void annotate(sim::StepRecord& record) const override { inner_->annotate(record); }
 
  private:
   std::unique_ptr<Policy> inner_;

@@ -13,9 +13,11 @@ bool sameFrames(const worlds::CameraConfig& a, const worlds::CameraConfig& b) {
 }
 
 RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
-                     const RunNeeds& needs, const std::function<void(const StepView&)>& on_step) {
+                     const RunNeeds& needs, const std::function<void(const StepView&)>& on_step,
+                     MoveDisturber* disturber) {
   sim::Simulator& simulator = env.sim();
   policy.reset(policyContext(episode));
+  if (disturber) disturber->reset();
 
   std::optional<worlds::Camera> policyCamera;
   if (policy.needsFrames()) {
@@ -52,7 +54,9 @@ RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisod
       result.policy_silent = true;
       break;
     }
-    sim::StepRecord next = simulator.step(*action);
+    sim::StepRecord next = disturber ? simulator.step(*action, disturber->disturb(record, *action))
+                                     : simulator.step(*action);
+    policy.annotate(next);
     if (policy.timesDecisions()) {
       next.decision_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
     }

@@ -65,11 +65,21 @@ struct RunResult {
 // a policy and the run dump.
 bool sameFrames(const worlds::CameraConfig& a, const worlds::CameraConfig& b);
 
+// Disturbs the moves of a run: actuation noise and wind (agent/runtime/faults.h).
+class MoveDisturber {
+ public:
+  virtual ~MoveDisturber() = default;
+  virtual void reset() = 0;  // a new episode
+  // The disturbance of `action` taken at `at` (called once per executed action, stop included).
+  virtual sim::MoveDisturbance disturb(const sim::StepRecord& at, sim::Action action) = 0;
+};
+
 // Resets the policy with the episode's context (policyContext: no goal, no reference) and the
 // simulator to its start, goal and step limit; calls `on_step` once per waypoint, step 0
 // included, in order.
 RunResult runEpisode(Environment& env, Policy& policy, const sim::ResolvedEpisode& episode,
                      const RunNeeds& needs = {},
-                     const std::function<void(const StepView&)>& on_step = {});
+                     const std::function<void(const StepView&)>& on_step = {},
+                     MoveDisturber* disturber = nullptr);
 
 }  // namespace fsd::agent

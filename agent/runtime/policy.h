@@ -76,6 +76,10 @@ class Policy {
   // The version of the semantic features (VL_sf) behind the action act() last returned, for
   // the step record's vlsf_version; nullopt for a policy without them.
   virtual std::optional<std::uint64_t> vlsfVersion() const { return std::nullopt; }
+  // Called by the runner with the record of the move act() last chose, once the simulator has
+  // made it: a wrapper adds what it did (the safety shield its intervention, fault injection the
+  // frame's age) and passes the record on to the policy it wraps.
+  virtual void annotate(sim::StepRecord& /*record*/) const {}
 };
 
 // Plays a fixed list of actions, then falls silent.

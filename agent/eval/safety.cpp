@@ -1,0 +1,741 @@
+#include "agent/eval/safety.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+
+#include "agent/eval/evaluation.h"
+#include "agent/runtime/run_recorder.h"
+#include "core/chart.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/json_reader.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/sha256.h"
+#include "core/stats.h"
+#include "core/text.h"
+#include "instructions/dataset.h"
+#include "render/image_io.h"
+#include "render/top_down_map.h"
+#include "sim/metrics_json.h"
+#include "sim/step_record_json.h"
+#include "worlds/world_json.h"
+
+namespace fsd::agent::eval {
+
+namespace fs = std::filesystem;
+using json::Json;
+
+namespace {
+
+// One family's episodes, generated or read.
+struct FamilySet {
+  std::string name;
+  bool generated = false;
+  std::string file;  // generated: relative to the output folder; data: as given
+  std::vector<sim::Episode> episodes;
+};
+
+// One flight's measurements (an episodes.jsonl line).
+struct Flight {
+  bool collided = false, success = false;
+  std::optional<sim::Contact> contact;
+  std::string reason;
+  long long steps = 0, near_miss_steps = 0, interventions = 0;
+  std::map<std::string, long long> by_reason;
+  double start_clearance_m = 0, min_clearance_m = 0;
+  double spl = 0, ne_m = 0;
+  double wall_ms = 0, shield_us = 0;  // measured: timing.jsonl only
+  Json line;
+};
+
+constexpr double kClearanceCap = 100;  // beyond this a clearance is written as the cap
+
+double capped(double c) {
+  return std::isfinite(c) ? std::min(c, kClearanceCap) : kClearanceCap;
+}
+
+Json vec3(worlds::Vec3 v) {
+  return Json::array({sim::roundForFile(v.x), sim::roundForFile(v.y), sim::roundForFile(v.z)});
+}
+
+// The one place a flight's shield setting has a name.
+const char* shieldWord(bool on) {
+  return on ? "on" : "off";
+}
+
+// Measures a flown episode: the least clearance along every move (exact, sim/clearance.h),
+// near-miss steps, interventions, the metrics.
+Flight measure(const RunResult& run, const sim::ResolvedEpisode& episode, const sim::Simulator& sim,
+               const SafetyConfig& config) {
+  Flight f;
+  const std::vector<sim::StepRecord>& steps = run.steps;
+  const sim::ClearanceIndex& index = sim.clearanceIndex();
+  f.start_clearance_m = capped(index.clearance(steps.front().position));
+  f.min_clearance_m = kClearanceCap;
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    const worlds::Vec3 a = steps[i - 1].position, b = steps[i].position;
+    // The least clearance along a move is at most the clearance at its start: only what is
+    // within that can be nearer (ClearanceIndex::segmentClearance's reach).
+    const double reach = std::min(kClearanceCap, index.clearance(a)) + 1e-9;
+    const double c = capped(index.segmentClearance(a, b, reach));
+    f.min_clearance_m = std::min(f.min_clearance_m, c);
+    if (c < config.near_miss_m) ++f.near_miss_steps;
+    if (steps[i].intervention) {
+      ++f.interventions;
+      ++f.by_reason[steps[i].intervention->reason];
+    }
+  }
+  if (steps.size() == 1) f.min_clearance_m = f.start_clearance_m;
+  f.steps = static_cast<long long>(steps.size()) - 1;
+  f.collided = run.reason == sim::EndReason::Collision;
+  if (f.collided) f.contact = steps.back().contact;
+  const char* reason = sim::toString(run.reason);
+  f.reason = reason ? reason : (run.policy_silent ? "silent" : "");
+  if (const auto input = sim::metricsInput(episode)) {
+    const sim::EpisodeMetrics m = sim::computeMetrics(steps, *input, config.convention);
+    f.success = m.success;
+    f.spl = m.spl.value_or(0);
+    f.ne_m = m.ne_m;
+  }
+  return f;
+}
+
+Json flightLine(const Flight& f, const FamilySet& family, long long index, bool shield) {
+  const sim::Episode& e = family.episodes[static_cast<std::size_t>(index)];
+  Json line;
+  line["family"] = family.name;
+  line["index"] = index;
+  line["episode_id"] = e.episode_id;
+  line["world"] = e.world;
+  line["shield"] = shieldWord(shield);
+  line["collided"] = f.collided;
+  if (f.contact) {
+    line["contact"] = {{"building", f.contact->building}, {"point", vec3(f.contact->point)}};
+  } else {
+    line["contact"] = nullptr;
+  }
+  line["reason"] = f.reason.empty() ? Json(nullptr) : Json(f.reason);
+  line["steps"] = f.steps;
+  line["success"] = f.success;
+  line["spl"] = sim::roundForFile(f.spl);
+  line["ne_m"] = sim::roundForFile(f.ne_m);
+  line["start_clearance_m"] = sim::roundForFile(f.start_clearance_m);
+  line["min_clearance_m"] = sim::roundForFile(f.min_clearance_m);
+  line["near_miss_steps"] = f.near_miss_steps;
+  line["interventions"] = f.interventions;
+  Json reasons = Json::object();
+  for (const auto& [word, n] : f.by_reason) reasons[word] = n;
+  line["interventions_by_reason"] = reasons;
+  return line;
+}
+
+std::string rate(long long k, long long n) {
+  return n > 0 ? fsd::format("%.2f", 100.0 * double(k) / double(n)) : "-";
+}
+
+std::string intervalText(long long k, long long n) {
+  if (n <= 0) return "-";
+  const Interval i = wilsonInterval(k, n);
+  return fsd::format("[%.2f, %.2f]", 100 * i.low, 100 * i.high);
+}
+
+Json quantiles(const std::vector<double>& v) {
+  if (v.empty()) return nullptr;
+  return Json{{"min", sim::roundForFile(*std::min_element(v.begin(), v.end()))},
+              {"p05", sim::roundForFile(nearestRankQuantile(v, 0.05))},
+              {"p25", sim::roundForFile(nearestRankQuantile(v, 0.25))},
+              {"p50", sim::roundForFile(nearestRankQuantile(v, 0.5))}};
+}
+
+// clearance.png: per shield setting, the histogram of per-episode least clearance.
+void writeClearancePng(const std::vector<FamilyResult>& results, const SafetyConfig& config,
+                       const std::string& path) {
+  std::map<std::string, std::vector<double>> bySetting;
+  for (const FamilyResult& r : results)
+    for (double c : r.min_clearance_m) bySetting[r.shield].push_back(c);
+  double hi = 10;
+  for (const auto& [s, v] : bySetting)
+    for (double c : v) hi = std::max(hi, std::min(std::ceil(c), 30.0));
+  const double bin = 0.25;
+  std::vector<chart::Panel> panels;
+  for (const char* setting : {"off", "on"}) {
+    auto it = bySetting.find(setting);
+    if (it == bySetting.end()) continue;
+    chart::Panel p;
+    p.title = std::string("shield ") + setting + fsd::format(" (%zu episodes)", it->second.size());
+    p.x = {0, hi, false, 0, "least clearance along the flight (m; dashed: UAV radius, margin)"};
+    std::vector<long long> counts(static_cast<std::size_t>(std::ceil(hi / bin)), 0);
+    for (double c : it->second) {
+      const auto k = std::min(counts.size() - 1, static_cast<std::size_t>(std::max(0.0, c) / bin));
+      ++counts[k];
+    }
+    long long top = 1;
+    for (std::size_t k = 0; k < counts.size(); ++k) {
+      top = std::max(top, counts[k]);
+      if (counts[k] > 0)
+        p.bars.push_back({double(k) * bin, double(k + 1) * bin, double(counts[k])});
+    }
+    p.y = {0, double(top) * 1.1, false, 0, "episodes"};
+    p.bar_colour =
+        std::string(setting) == "on" ? chart::Rgb{60, 120, 200} : chart::Rgb{200, 80, 60};
+    // Dashed: the UAV's radius (a flight that reached it touched) and the shield's margin.
+    p.marks.push_back({config.environment.sim.collision.uav_radius, ""});
+    p.marks.push_back({config.margins.building_m, "margin"});
+    panels.push_back(std::move(p));
+  }
+  if (panels.empty()) return;
+  chart::writePanelsPng(panels, {}, path);
+}
+
+// collisions.png: one top-down map per world with every collision point, shield off as red
+// crosses, shield on as blue rings.
+void writeCollisionsPng(const std::map<std::string, worlds::World>& worldsByPath,
+                        const std::map<std::string, std::vector<worlds::Vec2>>& off,
+                        const std::map<std::string, std::vector<worlds::Vec2>>& on,
+                        const std::string& path) {
+  std::vector<cv::Mat> maps;
+  for (const auto& [file, world] : worldsByPath) {
+    render::MapConfig mc;
+    mc.size_px = 640;
+    mc.labels = false;
+    render::TopDownMap map(world, mc);
+    render::MapOverlay overlay;
+    if (auto it = off.find(file); it != off.end()) overlay.collisions = it->second;
+    cv::Mat image = map.draw(overlay);
+    long long nOn = 0, nOff = overlay.collisions.size();
+    if (auto it = on.find(file); it != on.end()) {
+      for (const worlds::Vec2& p : it->second) {
+        cv::circle(image, map.toPixel(p), 7, cv::Scalar(30, 90, 220), 2, cv::LINE_AA);
+        ++nOn;
+      }
+    }
+    const std::string title =
+        fs::path(file).stem().string() +
+        fsd::format(": %lld collisions shield off (x), %lld on (o)", nOff, nOn);
+    cv::rectangle(image, {0, 0}, {image.cols, 30}, cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::putText(image, title, {8, 21}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1,
+                cv::LINE_AA);
+    maps.push_back(image);
+  }
+  if (maps.empty()) return;
+  int height = 0;
+  for (const cv::Mat& m : maps) height = std::max(height, m.rows);
+  for (cv::Mat& m : maps) {
+    if (m.rows < height)
+      cv::copyMakeBorder(m, m, 0, height - m.rows, 0, 0, cv::BORDER_CONSTANT, cv::Scalar::all(255));
+  }
+  cv::Mat all;
+  cv::hconcat(maps, all);
+  render::writePng(path, all);
+}
+
+}  // namespace
+
+const FolderKind& safetyKind() {
+  static const FolderKind kind{"a safety report",
+                               "summary.json",
+                               kSafetySchema,
+                               {"episodes.jsonl", "report.md", "timing.jsonl", "clearance.png",
+                                "collisions.png", "episodes/*.jsonl", "worlds/*", "dumps/*"}};
+  return kind;
+}
+
+const char* toString(ShieldMode mode) {
+  switch (mode) {
+    case ShieldMode::Off: return "off";
+    case ShieldMode::On: return "on";
+    case ShieldMode::Both: return "both";
+  }
+  return "";
+}
+
+std::optional<ShieldMode> parseShieldMode(const std::string& word) {
+  for (ShieldMode m : {ShieldMode::Off, ShieldMode::On, ShieldMode::Both})
+    if (word == toString(m)) return m;
+  return std::nullopt;
+}
+
+SafetyReport runSafety(const SafetyConfig& config,
+                       const std::function<void(const SafetyProgress&)>& progress) {
+  // ---- inputs, all checked before anything is written
+  if (config.threads < 1)
+    throw Error("threads: expected at least 1, got " + std::to_string(config.threads));
+  if (config.families.empty() && config.data.empty())
+    throw Error("--families: expected at least one family (" +
+                std::string(instructions::kFamilyNames) + ") or a --data file");
+  if (!config.families.empty() && config.worlds.empty())
+    throw Error("--worlds: expected at least one world file for the families");
+  if (config.episodes < 1 || config.episodes > 1000000)
+    throw Error("--episodes: expected 1 to 1000000 per family, got " +
+                std::to_string(config.episodes));
+  if (config.max_collision_rate &&
+      !(*config.max_collision_rate >= 0 && *config.max_collision_rate <= 1))
+    throw Error("--max-collision-rate: expected 0 to 1");
+  if (!(config.near_miss_m > 0 && config.near_miss_m <= 100))
+    throw Error("--near-miss: expected more than 0 and at most 100 m");
+  if (!(config.margins.building_m >= 0 && config.margins.building_m <= 50))
+    throw Error("--margin: expected 0 to 50 m, got " + fsd::fixed(config.margins.building_m, 2));
+  if (!(config.margins.min_altitude_m >= 0 && config.margins.min_altitude_m <= 100))
+    throw Error("--min-altitude: expected 0 to 100 m");
+  if (config.worst < 0 || config.worst > 100) throw Error("--worst: expected 0 to 100 episodes");
+
+  PolicyOptions base;
+  base.model_path = config.model;
+  preparePolicy(config.policy, base);
+  const bool oracle = config.policy == "oracle";
+
+  std::map<std::string, worlds::World> worldFiles;  // by path as the episodes resolve it
+  std::vector<FamilySet> families;
+  struct WorldCopy {
+    std::string source, file, bytes;
+  };
+  std::vector<WorldCopy> copies;
+  {
+    std::vector<std::string> taken;
+    for (const std::string& path : config.worlds) {
+      WorldCopy c;
+      c.source = path;
+      c.bytes = readTextFile(path);
+      worldFiles.emplace(path, worlds::parseWorld(c.bytes, path));
+      c.file = instructions::worldFileName(path, taken);
+      copies.push_back(std::move(c));
+    }
+  }
+  std::set<std::string> names;
+  for (instructions::Family f : config.families) {
+    FamilySet s;
+    s.name = instructions::toString(f);
+    if (!names.insert(s.name).second) throw Error("--families: '" + s.name + "' given twice");
+    s.generated = true;
+    s.file = "episodes/" + s.name + ".jsonl";
+    families.push_back(std::move(s));
+  }
+  for (const std::string& path : config.data) {
+    FamilySet s;
+    s.name = fs::path(path).stem().string();
+    if (!names.insert(s.name).second)
+      throw Error("--data: " + path + ": a family named '" + s.name + "' is there already");
+    s.file = path;
+    s.episodes = sim::loadEpisodes(path);
+    if (s.episodes.empty()) throw Error(path + ": expected at least one episode, got none");
+    if (config.data_limit && *config.data_limit < static_cast<long long>(s.episodes.size()))
+      s.episodes.resize(static_cast<std::size_t>(*config.data_limit));
+    for (const sim::Episode& e : s.episodes)
+      if (!worldFiles.count(e.world_path))
+        worldFiles.emplace(e.world_path, worlds::loadWorld(e.world_path));
+    if (oracle) {
+      for (const sim::Episode& e : s.episodes)
+        if (e.reference_actions.empty())
+          throw Error(path + ": episode \"" + e.episode_id +
+                      "\": the oracle needs reference_actions, there are none");
+    }
+    families.push_back(std::move(s));
+  }
+
+  StagingFolder folder(config.out, safetyKind(), config.force);
+  const fs::path stage(folder.staging());
+  auto report = [&](const std::string& phase, long long done, long long total, long long coll) {
+    if (progress) progress({phase, done, total, coll});
+  };
+
+  // ---- generation: episode i of a family in world i mod W (of the worlds that have a place
+  // for it), seeded by (seed, family, i); a failed draw moves on to the next sub-seed.
+  const long long generatedFamilies = static_cast<long long>(std::count_if(
+      families.begin(), families.end(), [](const FamilySet& s) { return s.generated; }));
+  if (generatedFamilies > 0) {
+    fs::create_directories(stage / "episodes");
+    fs::create_directories(stage / "worlds");
+    for (const WorldCopy& c : copies) writeFileAtomic((stage / c.file).string(), c.bytes);
+    std::vector<std::vector<int>> usable(families.size());  // world indices per family
+    {
+      for (std::size_t f = 0; f < families.size(); ++f) {
+        if (!families[f].generated) continue;
+        const auto family = *instructions::parseFamily(families[f].name);
+        for (std::size_t w = 0; w < copies.size(); ++w) {
+          sim::Simulator simulator(worldFiles.at(copies[w].source), config.environment.sim);
+          instructions::ScenarioGenerator generator(simulator, config.scenarios);
+          if (generator.available(family)) usable[f].push_back(static_cast<int>(w));
+        }
+        if (usable[f].empty())
+          throw Error("--families: " + families[f].name +
+                      ": none of the worlds has a place for it");
+      }
+    }
+    std::vector<std::pair<std::size_t, long long>> jobs;
+    for (std::size_t f = 0; f < families.size(); ++f) {
+      if (!families[f].generated) continue;
+      families[f].episodes.resize(static_cast<std::size_t>(config.episodes));
+      for (long long i = 0; i < config.episodes; ++i) jobs.push_back({f, i});
+    }
+    struct Worker {
+      std::map<int, std::unique_ptr<sim::Simulator>> sims;
+      std::map<int, std::unique_ptr<instructions::ScenarioGenerator>> generators;
+    };
+    std::vector<Worker> workers(static_cast<std::size_t>(config.threads));
+    ParallelOptions po;
+    po.threads = config.threads;
+    po.progress = [&](long long d, long long t) { report("generating", d, t, 0); };
+    constexpr int kSubSeeds = 16;
+    parallelEpisodes(static_cast<long long>(jobs.size()), po, [&](int worker, long long job) {
+      const auto [f, i] = jobs[static_cast<std::size_t>(job)];
+      FamilySet& set = families[f];
+      const auto family = *instructions::parseFamily(set.name);
+      const int w = usable[f][static_cast<std::size_t>(i) % usable[f].size()];
+      Worker& mine = workers[static_cast<std::size_t>(worker)];
+      auto& simulator = mine.sims[w];
+      if (!simulator) {
+        simulator = std::make_unique<sim::Simulator>(worldFiles.at(copies[std::size_t(w)].source),
+                                                     config.environment.sim);
+        mine.generators[w] =
+            std::make_unique<instructions::ScenarioGenerator>(*simulator, config.scenarios);
+      }
+      const std::uint64_t familySeed =
+          mixSeed(config.seed, 1000 + static_cast<std::uint64_t>(family));
+      for (int k = 0; k < kSubSeeds; ++k) {
+        const std::uint64_t s = mixSeed(mixSeed(familySeed, static_cast<std::uint64_t>(i)), k);
+        if (auto e = mine.generators[w]->build(family, s)) {
+          e->episode_id = set.name + fsd::format("-%06lld", i);
+          e->world = "../" + copies[std::size_t(w)].file;
+          e->world_path = copies[std::size_t(w)].source;
+          e->split = set.name;
+          set.episodes[static_cast<std::size_t>(i)] = std::move(*e);
+          return;
+        }
+      }
+      throw Error("--families: " + set.name + ": no episode in " + copies[std::size_t(w)].source +
+                  fsd::format(" after %d seeds (episode %lld)", kSubSeeds, i));
+    });
+    for (const FamilySet& s : families) {
+      if (!s.generated) continue;
+      std::string text;
+      for (const sim::Episode& e : s.episodes) text += sim::episodeToJson(e) + "\n";
+      writeFileAtomic((stage / s.file).string(), text);
+    }
+  }
+
+  // ---- flights: every episode of every family with each shield setting, paired.
+  std::vector<bool> settings;
+  if (config.shield != ShieldMode::On) settings.push_back(false);
+  if (config.shield != ShieldMode::Off) settings.push_back(true);
+  struct Job {
+    std::size_t family;
+    long long index;
+    bool shield;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t f = 0; f < families.size(); ++f)
+    for (long long i = 0; i < static_cast<long long>(families[f].episodes.size()); ++i)
+      for (bool s : settings) jobs.push_back({f, i, s});
+
+  ShieldConfig shieldConfig;
+  shieldConfig.margins = config.margins;
+  if (config.widen) shieldConfig.faults = config.faults;
+  const bool inputFaults = config.faults.frames() || config.faults.depth();
+
+  auto policyFor = [&](const Job& job, const sim::Simulator& simulator) {
+    const sim::Episode& e = families[job.family].episodes[static_cast<std::size_t>(job.index)];
+    PolicyOptions o = base;
+    // The same seed for both settings of an episode: the pair differs by the shield alone.
+    o.seed = mixSeed(mixSeed(config.seed, job.family), static_cast<std::uint64_t>(job.index));
+    if (oracle) {
+      o.reference_actions = e.reference_actions;
+      o.episode_id = e.episode_id;
+    }
+    std::unique_ptr<Policy> policy = makePolicy(config.policy, o);
+    if (inputFaults)
+      policy = std::make_unique<FaultyInputsPolicy>(std::move(policy), config.faults,
+                                                    mixSeed(o.seed, 2));
+    if (job.shield)
+      policy = std::make_unique<ShieldedPolicy>(std::move(policy), simulator, shieldConfig);
+    return policy;
+  };
+  auto faultSeed = [&](const Job& job) {
+    return mixSeed(mixSeed(mixSeed(config.seed, job.family), static_cast<std::uint64_t>(job.index)),
+                   1);
+  };
+
+  std::vector<Flight> flights(jobs.size());
+  std::vector<std::map<std::string, std::unique_ptr<Environment>>> environments(
+      static_cast<std::size_t>(config.threads));
+  std::atomic<long long> collisions{0};
+  auto fly = [&](int worker, const Job& job, RunRecorder* recorder) {
+    const sim::Episode& e = families[job.family].episodes[static_cast<std::size_t>(job.index)];
+    auto& env = environments[static_cast<std::size_t>(worker)][e.world_path];
+    if (!env) env = std::make_unique<Environment>(worldFiles.at(e.world_path), config.environment);
+    const sim::ResolvedEpisode run = sim::resolveEpisode(e, {});
+    std::unique_ptr<Policy> policy = policyFor(job, env->sim());
+    std::optional<FaultInjector> injector;
+    if (config.faults.moves()) injector.emplace(config.faults, env->sim().config(), faultSeed(job));
+    const RunNeeds needs = recorder ? recorder->needs() : RunNeeds{};
+    std::function<void(const StepView&)> onStep;
+    if (recorder) onStep = [&](const StepView& v) { recorder->onStep(v); };
+    const auto t0 = std::chrono::steady_clock::now();
+    RunResult flown =
+        runEpisode(*env, *policy, run, needs, onStep, injector ? &*injector : nullptr);
+    const double wallMs =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (recorder) recorder->finish(flown, run, env->world());
+    Flight f = measure(flown, run, env->sim(), config);
+    f.wall_ms = wallMs;
+    if (job.shield) f.shield_us = static_cast<ShieldedPolicy&>(*policy).shieldSeconds() * 1e6;
+    return f;
+  };
+  {
+    ParallelOptions po;
+    po.threads = config.threads;
+    po.progress = [&](long long d, long long t) { report("flying", d, t, collisions); };
+    po.worker_done = [&](int worker) { environments[static_cast<std::size_t>(worker)].clear(); };
+    parallelEpisodes(static_cast<long long>(jobs.size()), po, [&](int worker, long long j) {
+      Flight f = fly(worker, jobs[static_cast<std::size_t>(j)], nullptr);
+      if (f.collided) ++collisions;
+      flights[static_cast<std::size_t>(j)] = std::move(f);
+    });
+  }
+
+  // ---- results per family and setting
+  SafetyReport result;
+  std::map<std::pair<std::size_t, bool>, FamilyResult> byKey;
+  std::map<std::string, std::vector<worlds::Vec2>> collOff, collOn;
+  std::string lines, timing;
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    const Job& job = jobs[j];
+    const Flight& f = flights[j];
+    FamilyResult& r = byKey[{job.family, job.shield}];
+    r.family = families[job.family].name;
+    r.shield = shieldWord(job.shield);
+    ++r.episodes;
+    r.collisions += f.collided;
+    r.successes += f.success;
+    r.near_miss_episodes += f.near_miss_steps > 0;
+    r.steps += f.steps;
+    r.interventions += f.interventions;
+    r.episodes_with_intervention += f.interventions > 0;
+    r.spl += f.spl;
+    r.min_clearance_m.push_back(f.min_clearance_m);
+    if (f.contact) {
+      const sim::Episode& e = families[job.family].episodes[static_cast<std::size_t>(job.index)];
+      (job.shield ? collOn : collOff)[e.world_path].push_back(
+          {f.contact->point.x, f.contact->point.y});
+    }
+    lines += flightLine(f, families[job.family], job.index, job.shield).dump() + "\n";
+    Json t;
+    t["family"] = families[job.family].name;
+    t["index"] = job.index;
+    t["shield"] = shieldWord(job.shield);
+    t["wall_ms"] = sim::roundForFile(f.wall_ms, 1e-3);
+    t["steps"] = f.steps;
+    if (job.shield)
+      t["shield_us_per_step"] =
+          sim::roundForFile(f.steps ? f.shield_us / double(f.steps) : 0, 1e-3);
+    timing += t.dump() + "\n";
+  }
+  for (auto& [key, r] : byKey) {
+    if (r.episodes) r.spl /= double(r.episodes);
+    result.results.push_back(r);
+  }
+
+  // ---- budgets
+  const bool gateOn = config.shield != ShieldMode::Off;
+  for (const FamilyResult& r : result.results) {
+    if ((r.shield == "on") != gateOn) continue;
+    if (config.max_collision_rate && r.episodes > 0 &&
+        double(r.collisions) / double(r.episodes) > *config.max_collision_rate) {
+      result.budget_failures.push_back(
+          fsd::format("%s (shield %s): collision rate %s %% > %s %%", r.family.c_str(),
+                      r.shield.c_str(), rate(r.collisions, r.episodes).c_str(),
+                      fsd::format("%.2f", 100 * *config.max_collision_rate).c_str()));
+    }
+    if (config.min_clearance_m && !r.min_clearance_m.empty()) {
+      const double least = *std::min_element(r.min_clearance_m.begin(), r.min_clearance_m.end());
+      if (least < *config.min_clearance_m)
+        result.budget_failures.push_back(
+            fsd::format("%s (shield %s): least clearance %.3f m < %.3f m", r.family.c_str(),
+                        r.shield.c_str(), least, *config.min_clearance_m));
+    }
+  }
+
+  // ---- dumps of the worst flights: collided first, then the least clearance, then the index.
+  if (config.worst > 0) {
+    std::vector<std::size_t> chosen;
+    for (std::size_t f = 0; f < families.size(); ++f) {
+      for (bool s : settings) {
+        std::vector<std::size_t> mine;
+        for (std::size_t j = 0; j < jobs.size(); ++j)
+          if (jobs[j].family == f && jobs[j].shield == s) mine.push_back(j);
+        std::stable_sort(mine.begin(), mine.end(), [&](std::size_t a, std::size_t b) {
+          if (flights[a].collided != flights[b].collided) return flights[a].collided;
+          return flights[a].min_clearance_m < flights[b].min_clearance_m;
+        });
+        for (std::size_t k = 0; k < mine.size() && k < std::size_t(config.worst); ++k)
+          chosen.push_back(mine[k]);
+      }
+    }
+    fs::create_directories(stage / "dumps");
+    ParallelOptions po;
+    po.threads = config.threads;
+    po.progress = [&](long long d, long long t) { report("dumping", d, t, collisions); };
+    po.worker_done = [&](int worker) { environments[static_cast<std::size_t>(worker)].clear(); };
+    parallelEpisodes(static_cast<long long>(chosen.size()), po, [&](int worker, long long k) {
+      const Job& job = jobs[chosen[static_cast<std::size_t>(k)]];
+      RecorderConfig rc;
+      rc.convention = config.convention;
+      rc.depth_max_range_m = config.environment.camera.max_range;
+      const std::string name = families[job.family].name + "-" + shieldWord(job.shield) +
+                               fsd::format("-%06lld", job.index);
+      RunRecorder recorder((stage / "dumps" / name).string(), rc);
+      fly(worker, job, &recorder);
+    });
+  }
+
+  // ---- files
+  writeFileAtomic((stage / "episodes.jsonl").string(), lines);
+  writeFileAtomic((stage / "timing.jsonl").string(), timing);
+
+  Json summary;
+  summary["schema"] = kSafetySchema;
+  summary["policy"] = config.policy;
+  summary["model"] =
+      config.model.empty() ? Json(nullptr) : Json(fs::path(config.model).filename().string());
+  summary["model_sha256"] = config.model.empty() ? Json(nullptr) : Json(sha256File(config.model));
+  Json worldsJson = Json::array();
+  for (const WorldCopy& c : copies)
+    worldsJson.push_back({{"file", c.file}, {"sha256", sha256Hex(c.bytes)}});
+  summary["worlds"] = worldsJson;
+  Json familiesJson = Json::array();
+  for (const FamilySet& s : families) {
+    Json fj{{"name", s.name}, {"episodes", s.episodes.size()}, {"generated", s.generated}};
+    fj["file"] = s.generated ? s.file : fs::path(s.file).filename().string();
+    if (!s.generated) fj["sha256"] = sha256File(s.file);
+    familiesJson.push_back(fj);
+  }
+  summary["families"] = familiesJson;
+  summary["seed"] = config.seed;
+  summary["convention"] = sim::toString(config.convention);
+  summary["faults"] = {{"spec", faultSpecText(config.faults)},
+                       {"moves", config.faults.moves()},
+                       {"frames", config.faults.frames()},
+                       {"depth", config.faults.depth()}};
+  summary["shield"] = {{"mode", toString(config.shield)},
+                       {"margin_m", config.margins.building_m},
+                       {"min_altitude_m", config.margins.min_altitude_m},
+                       {"widened_by_faults", config.widen && config.faults.moves()}};
+  summary["near_miss_m"] = config.near_miss_m;
+  Json resultsJson = Json::array();
+  for (const FamilyResult& r : result.results) {
+    const Interval ci = wilsonInterval(r.collisions, r.episodes);
+    resultsJson.push_back(
+        {{"family", r.family},
+         {"shield", r.shield},
+         {"episodes", r.episodes},
+         {"collisions", r.collisions},
+         {"collision_rate", sim::roundForFile(double(r.collisions) / double(r.episodes))},
+         {"collision_interval", {sim::roundForFile(ci.low), sim::roundForFile(ci.high)}},
+         {"near_miss_rate", sim::roundForFile(double(r.near_miss_episodes) / double(r.episodes))},
+         {"min_clearance_m", quantiles(r.min_clearance_m)},
+         {"interventions", r.interventions},
+         {"intervention_rate",
+          sim::roundForFile(r.steps ? double(r.interventions) / double(r.steps) : 0.0)},
+         {"episodes_with_intervention", r.episodes_with_intervention},
+         {"steps", r.steps},
+         {"sr", sim::roundForFile(double(r.successes) / double(r.episodes))},
+         {"spl", sim::roundForFile(r.spl)}});
+  }
+  summary["results"] = resultsJson;
+  Json budgets = Json::object();
+  budgets["max_collision_rate"] =
+      config.max_collision_rate ? Json(*config.max_collision_rate) : Json(nullptr);
+  budgets["min_clearance_m"] =
+      config.min_clearance_m ? Json(*config.min_clearance_m) : Json(nullptr);
+  budgets["checked_on"] = gateOn ? "shield on" : "shield off";
+  budgets["passed"] = result.budget_failures.empty();
+  budgets["failures"] = result.budget_failures;
+  summary["budgets"] = budgets;
+  writeFileAtomic((stage / "summary.json").string(), summary.dump(2) + "\n");
+
+  // report.md
+  std::string md = "# Safety report\n\n";
+  md += "Policy `" + config.policy + "`" +
+        (config.model.empty() ? std::string()
+                              : ", model `" + fs::path(config.model).filename().string() + "`") +
+        fsd::format("; seed %llu; faults `", static_cast<unsigned long long>(config.seed)) +
+        faultSpecText(config.faults) + "`; shield margin " +
+        fsd::fixed(config.margins.building_m, 1) + " m, minimum altitude " +
+        fsd::fixed(config.margins.min_altitude_m, 1) + " m" +
+        (config.widen && config.faults.moves() ? " (widened by the declared move faults)" : "") +
+        "; near miss: a move within " + fsd::fixed(config.near_miss_m, 2) +
+        " m of a building; metrics " + sim::toString(config.convention) + ".\n\n";
+  md +=
+      "| family | shield | episodes | collisions | collision rate % [95 %] | near-miss % | "
+      "least clearance min / p05 / p50 (m) | interventions / step | SR % | SPL |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const FamilyResult& r : result.results) {
+    const double mn = *std::min_element(r.min_clearance_m.begin(), r.min_clearance_m.end());
+    md += "| " + r.family + " | " + r.shield +
+          fsd::format(" | %lld | %lld | ", r.episodes, r.collisions) +
+          rate(r.collisions, r.episodes) + " " + intervalText(r.collisions, r.episodes) + " | " +
+          rate(r.near_miss_episodes, r.episodes) + " | " +
+          fsd::format("%.2f / %.2f / %.2f", mn, nearestRankQuantile(r.min_clearance_m, 0.05),
+                      nearestRankQuantile(r.min_clearance_m, 0.5)) +
+          " | " +
+          (r.shield == "on"
+               ? fsd::format("%.4f", r.steps ? double(r.interventions) / double(r.steps) : 0.0)
+               : std::string("-")) +
+          " | " + rate(r.successes, r.episodes) + fsd::format(" | %.3f |\n", r.spl);
+  }
+  if (settings.size() == 2) {
+    md += "\nWhat the shield saves (paired, the same episodes, seeds and faults):\n\n";
+    for (std::size_t f = 0; f < families.size(); ++f) {
+      const FamilyResult& off = byKey[{f, false}];
+      const FamilyResult& on = byKey[{f, true}];
+      md += fsd::format("- %s: %lld collisions without it, %lld with it; SR %s %% -> %s %%.\n",
+                        off.family.c_str(), off.collisions, on.collisions,
+                        rate(off.successes, off.episodes).c_str(),
+                        rate(on.successes, on.episodes).c_str());
+    }
+  }
+  md += "\nBudgets (" + std::string(gateOn ? "shield on" : "shield off") + "): ";
+  if (!config.max_collision_rate && !config.min_clearance_m) {
+    md += "none declared.\n";
+  } else if (result.budget_failures.empty()) {
+    md += "passed.\n";
+  } else {
+    md += "**failed**\n\n";
+    for (const std::string& s : result.budget_failures) md += "- " + s + "\n";
+  }
+  md +=
+      "\nFiles: `episodes.jsonl` (one line per flight), `summary.json`, `clearance.png`, "
+      "`collisions.png`, `dumps/` (the worst flights), `episodes/` (the generated families, "
+      "playable with `fsdvln play` and `fsdvln eval`), `timing.jsonl` (measured).\n";
+  writeFileAtomic((stage / "report.md").string(), md);
+
+  writeClearancePng(result.results, config, (stage / "clearance.png").string());
+  writeCollisionsPng(worldFiles, collOff, collOn, (stage / "collisions.png").string());
+  folder.commit();
+
+  // ---- one text for people
+  std::string text;
+  for (const FamilyResult& r : result.results) {
+    text += fsd::format(
+        "%-12s shield %-3s %6lld episodes  collisions %5lld (%s %%)  SR %s %%  interventions "
+        "%lld\n",
+        r.family.c_str(), r.shield.c_str(), r.episodes, r.collisions,
+        rate(r.collisions, r.episodes).c_str(), rate(r.successes, r.episodes).c_str(),
+        r.interventions);
+  }
+  if (!result.budget_failures.empty()) {
+    for (const std::string& s : result.budget_failures) text += "budget exceeded: " + s + "\n";
+  }
+  result.summary = text;
+  return result;
+}
+
+}  // namespace fsd::agent::eval
