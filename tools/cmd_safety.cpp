@@ -23,6 +23,7 @@ void setupSafety(CLI::App& parent) {
     std::string metrics = "textbook";
     std::optional<double> max_rate, min_clearance;
     std::optional<long long> data_limit;
+    std::vector<std::string> script;
     bool no_widen = false, quiet = false;
   };
   auto args = std::make_shared<Args>();
@@ -49,9 +50,13 @@ void setupSafety(CLI::App& parent) {
       ->capture_default_str()
       ->check(fsd::tools::integerFrom(1, 1000000));
   cmd->add_option("--policy", c.policy,
-                  "a registered policy: random, oracle, fsd, seq2seq, cma, reactive, blind")
+                  "a registered policy: random, oracle, script, fsd, seq2seq, cma, reactive, blind")
       ->capture_default_str();
   cmd->add_option("--model", c.model, "the policy's model file (the learned policies need one)");
+  cmd->add_option("--script", args->script,
+                  "policy script: the actions every episode plays, comma-separated "
+                  "(forward_9,turn_left,...)")
+      ->delimiter(',');
   cmd->add_option("--shield", args->shield, "fly with the shield off, on, or both (paired)")
       ->capture_default_str()
       ->check(fsd::tools::oneOf({"off", "on", "both"}));
@@ -123,6 +128,11 @@ void setupSafety(CLI::App& parent) {
       }
     });
     config.widen = !args->no_widen;
+    for (const std::string& word : args->script) {
+      const auto a = fsd::sim::parseAction(word);
+      if (!a) throw FlagError("--script: unknown action '" + word + "'");
+      config.script.push_back(*a);
+    }
     config.data_limit = args->data_limit;
     if (args->max_rate && !(*args->max_rate >= 0 && *args->max_rate <= 1))
       throw FlagError("--max-collision-rate: expected 0 to 1, got " +

@@ -290,8 +290,16 @@ SafetyReport runSafety(const SafetyConfig& config,
 
   PolicyOptions base;
   base.model_path = config.model;
+  if (!config.script.empty()) base.script = config.script;
   preparePolicy(config.policy, base);
   const bool oracle = config.policy == "oracle";
+  // Whether the frame and depth faults reach the policy (those that take none fly unaffected).
+  bool takesFrames = false, takesDepth = false;
+  if (!oracle) {
+    const std::unique_ptr<Policy> probe = makePolicy(config.policy, base);
+    takesFrames = probe->needsFrames();
+    takesDepth = probe->needsDepth();
+  }
 
   std::map<std::string, worlds::World> worldFiles;  // by path as the episodes resolve it
   std::vector<FamilySet> families;
@@ -444,8 +452,10 @@ SafetyReport runSafety(const SafetyConfig& config,
   auto policyFor = [&](const Job& job, const sim::Simulator& simulator) {
     const sim::Episode& e = families[job.family].episodes[static_cast<std::size_t>(job.index)];
     PolicyOptions o = base;
-    // The same seed for both settings of an episode: the pair differs by the shield alone.
-    o.seed = mixSeed(mixSeed(config.seed, job.family), static_cast<std::uint64_t>(job.index));
+    // The same seed for both settings of an episode, so that the pair differs by the shield
+    // alone; and eval's (mixSeed(seed, i)), so that a data file flown unshielded here is the
+    // flight `fsdvln eval` makes of it.
+    o.seed = mixSeed(config.seed, static_cast<std::uint64_t>(job.index));
     if (oracle) {
       o.reference_actions = e.reference_actions;
       o.episode_id = e.episode_id;
@@ -623,7 +633,9 @@ SafetyReport runSafety(const SafetyConfig& config,
   summary["faults"] = {{"spec", faultSpecText(config.faults)},
                        {"moves", config.faults.moves()},
                        {"frames", config.faults.frames()},
-                       {"depth", config.faults.depth()}};
+                       {"depth", config.faults.depth()},
+                       {"frames_reach_policy", config.faults.frames() && takesFrames},
+                       {"depth_reaches_policy", config.faults.depth() && takesDepth}};
   summary["shield"] = {{"mode", toString(config.shield)},
                        {"margin_m", config.margins.building_m},
                        {"min_altitude_m", config.margins.min_altitude_m},

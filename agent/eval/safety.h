@@ -40,6 +40,7 @@ struct SafetyConfig {
   std::optional<long long> data_limit;         // the first N episodes of each data file
   std::string policy = "random";
   std::string model;
+  std::vector<sim::Action> script;  // policy script: the actions every episode plays
   ShieldMode shield = ShieldMode::Both;
   sim::SafetyMargins margins;  // the shield's
   // The shield widens its margin by the declared move faults' bound (FaultSpec::bound).
