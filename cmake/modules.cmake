@@ -50,7 +50,8 @@ function(fsd_add_module_tests)
   if(T_NEEDS_BINARY)
     add_dependencies(${_exe} fsdvln)
   endif()
-  catch_discover_tests(${_exe} TEST_SPEC "~[gl]" TEST_PREFIX "${T_NAME}: "
+  # ~[.]: hidden tests ([.measure] ...) are run by hand, never by CTest (a spec lists them).
+  catch_discover_tests(${_exe} TEST_SPEC "~[gl]~[.]" TEST_PREFIX "${T_NAME}: "
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
   # Only executables with GL tests get the second listing (an empty one only warns).
   set(_has_gl FALSE)

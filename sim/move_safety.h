@@ -4,7 +4,7 @@
 //   collision  the swept sphere is blocked (Simulator::checkMove: a building or the ground);
 //   clearance  somewhere along it the exact clearance to a building drops below the margin, and
 //              below the clearance at its start (a move that comes no closer than the UAV already
-//              is — away from a wall or along it — is allowed, so a start near a wall can leave);
+//              is, away from a wall or along it, is allowed, so a start near a wall can leave);
 //   altitude   a descent ends below the minimum altitude (the ground itself is the sweep's: a UAV
 //              on the ground takes off, and flies level, freely).
 // A turn or a stop never moves the UAV and is never hazardous.

@@ -8,11 +8,61 @@
 #include "agent/eval/safety.h"
 #include "agent/runtime/policy.h"
 #include "core/text.h"
+#include "sim/crosscheck.h"
+#include "sim/simulator.h"
 #include "tools/command.h"
 #include "tools/parse_args.h"
 #include "tools/progress.h"
+#include "worlds/world_json.h"
 
 namespace {
+
+// `fsdvln safety fuzz`: the simulator's collisions and depth against the exact geometry
+// (sim/crosscheck.h); exit 1 when anything disagrees.
+CLI::App* setupFuzz(CLI::App& safety) {
+  struct Args {
+    std::vector<std::string> worlds;
+    fsd::sim::FuzzConfig config;
+    int lines = 20;
+    bool quiet = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = safety.add_subcommand(
+      "fuzz",
+      "Cross-check the simulator: random moves (half ending within 2 m of a surface) and depth "
+      "images against the exact geometry; every disagreement one line with its geometry; exit 1 "
+      "if any");
+  cmd->add_option("--worlds", args->worlds, "world files (e.g. worlds/examples/*.json)")
+      ->required()
+      ->expected(1, -1);
+  cmd->add_option("--moves", args->config.moves, "random moves per world")
+      ->capture_default_str()
+      ->check(fsd::tools::integerFrom(1, 1000000000));
+  cmd->add_option("--seed", args->config.seed, "the moves' seed")->capture_default_str();
+  cmd->add_option("--depth-every", args->config.depth_every,
+                  "a depth image after every N-th move (0: none)")
+      ->capture_default_str()
+      ->check(fsd::tools::integerFrom(0, 1000000));
+  cmd->add_option("--lines", args->lines, "disagreements printed per world")
+      ->capture_default_str()
+      ->check(fsd::tools::integerFrom(0, 100000));
+  cmd->add_flag("--quiet", args->quiet, "no progress bar");
+  cmd->callback([args] {
+    long long disagreements = 0;
+    for (const std::string& file : args->worlds) {
+      const fsd::sim::Simulator simulator(fsd::worlds::loadWorld(file));
+      fsd::tools::ProgressBar bar("fuzz", "moves");
+      std::function<void(long long, long long)> progress;
+      if (!args->quiet) progress = [&bar](long long d, long long t) { bar.update(d, t); };
+      const fsd::sim::FuzzReport r = fsd::sim::fuzzWorld(simulator, args->config, progress);
+      disagreements += r.disagreement_count;
+      fsd::tools::printText(file + ":\n" + fsd::sim::fuzzReportText(r, args->lines));
+    }
+    if (disagreements > 0)
+      throw fsd::Error("safety fuzz: " + std::to_string(disagreements) + " disagreement(s)");
+  });
+  return cmd;
+}
 
 void setupSafety(CLI::App& parent) {
   struct Args {
@@ -91,11 +141,14 @@ void setupSafety(CLI::App& parent) {
   cmd->add_option("--metrics", args->metrics,
                   "metrics convention: textbook, aerialvln, openfly, citynav, traveluav")
       ->capture_default_str();
-  cmd->add_option("--out", c.out, "the report folder")->required();
+  cmd->add_option("--out", c.out, "the report folder (required)");
   cmd->add_flag("--force", c.force, "replace an earlier safety report in --out");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
-  cmd->callback([args] {
+  CLI::App* fuzz = setupFuzz(*cmd);
+  cmd->callback([args, fuzz] {
     using fsd::tools::FlagError;
+    if (fuzz->parsed()) return;  // `fsdvln safety fuzz`: its own callback did the work
+    if (args->config.out.empty()) throw FlagError("--out is required");
     fsd::agent::eval::SafetyConfig config = args->config;
     for (const std::string& word : args->families) {
       if (word == "all") {

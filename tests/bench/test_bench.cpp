@@ -69,7 +69,7 @@ TEST_CASE("benchJson writes fsdvln.bench/1 with typed parameters", "[bench]") {
   CHECK(doc["results"][2]["params"].dump() == R"({"size":[224,224],"frames":30})");
 }
 
-TEST_CASE("The registry offers the five suites in layer order", "[bench]") {
+TEST_CASE("The registry offers the six suites in layer order", "[bench]") {
   std::vector<std::string> names;
   for (const Suite& s : suites()) {
     names.push_back(s.name);
@@ -77,7 +77,7 @@ TEST_CASE("The registry offers the five suites in layer order", "[bench]") {
     CHECK(s.run != nullptr);
     CHECK(s.takes_world_files == (s.name == "render"));
   }
-  CHECK(names == std::vector<std::string>{"worlds", "sim", "render", "nn", "agent"});
+  CHECK(names == std::vector<std::string>{"worlds", "sim", "render", "nn", "agent", "safety"});
   REQUIRE(findSuite("worlds") != nullptr);
   CHECK(findSuite("worlds")->name == "worlds");
   CHECK(findSuite("eval") == nullptr);

@@ -316,7 +316,7 @@ TEST_CASE("perturbed: a data set episode with its start moved nearer the nearest
               });
 }
 
-TEST_CASE("perturbEpisode: a given episode, its goal kept; nullopt when already at a wall",
+TEST_CASE("perturbEpisode: a given episode, its goal kept, and nullopt when already at a wall",
           "[scenarios]") {
   Place& p = place("downtown");
   instructions::EpisodeBuilder builder(p.sim);

@@ -161,7 +161,7 @@ TEST_CASE("oracle playback of every family meets no intervention", "[safety]") {
   }
 }
 
-TEST_CASE("a budget exceeded is reported; bad inputs write nothing", "[safety]") {
+TEST_CASE("a budget exceeded is reported, and bad inputs write nothing", "[safety]") {
   const test::TempDir dir("safety-budget");
   SafetyConfig c = smallCampaign(dir / "gate");
   c.shield = ShieldMode::Off;
