@@ -188,26 +188,34 @@ std::optional<sim::Episode> EpisodeBuilder::build(std::uint64_t seed, BuildCount
       continue;
     }
 
-    Route route;
-    route.actions = merged;
-    route.poses = *poses;
-    route.ground_start = ground;
-    route.target = target;
-    const WrittenInstruction text = writeInstruction(landmarks_, route, rng);
-
-    sim::Episode e;
-    e.instruction = text.text;
-    e.start = start_pose;
-    e.goal.position = poses->back().position;
-    e.goal.radius_m = config_.goal_radius_m;
-    e.reference_path = std::move(*poses);
-    e.reference_actions = std::move(merged);
-    e.landmarks = text.landmarks;
-    e.clauses = text.clauses;
-    e.max_steps = config_.max_steps;
-    return e;
+    const sim::Goal end{poses->back().position, config_.goal_radius_m};
+    return episodeFromReference(landmarks_, start_pose, std::move(merged), std::move(*poses),
+                                ground, target, end, config_.max_steps, rng);
   }
   return std::nullopt;
+}
+
+sim::Episode episodeFromReference(const Landmarks& landmarks, const sim::FilePose& start,
+                                  std::vector<sim::Action> merged, std::vector<sim::FilePose> poses,
+                                  bool ground_start, int target, const sim::Goal& goal,
+                                  int max_steps, Rng& rng) {
+  Route route;
+  route.actions = merged;
+  route.poses = poses;
+  route.ground_start = ground_start;
+  route.target = target;
+  const WrittenInstruction text = writeInstruction(landmarks, route, rng);
+
+  sim::Episode e;
+  e.instruction = text.text;
+  e.start = start;
+  e.goal = goal;
+  e.reference_path = std::move(poses);
+  e.reference_actions = std::move(merged);
+  e.landmarks = text.landmarks;
+  e.clauses = text.clauses;
+  e.max_steps = max_steps;
+  return e;
 }
 
 }  // namespace fsd::instructions

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "core/random.h"
 #include "instructions/landmarks.h"
 #include "instructions/planner.h"
 #include "sim/episode.h"
@@ -54,6 +55,15 @@ class EpisodeBuilder {
   Landmarks landmarks_;
   std::vector<int> landmark_targets_, other_targets_;
 };
+
+// The episode of a replayed reference (`merged` ending with stop, `poses` its replay, start
+// first): the instruction written for it (instructions/writer.h, drawing from `rng`), start, goal,
+// reference path and actions, landmarks, clauses and step limit. episode_id, world and split are
+// left to the caller.
+sim::Episode episodeFromReference(const Landmarks& landmarks, const sim::FilePose& start,
+                                  std::vector<sim::Action> merged, std::vector<sim::FilePose> poses,
+                                  bool ground_start, int target, const sim::Goal& goal,
+                                  int max_steps, Rng& rng);
 
 // The reference poses an action list reaches from `start` through Simulator::step (start first,
 // then one per action other than stop); nullopt if a step collides or leaves the bounds.

@@ -261,28 +261,10 @@ struct Kit {
     info.start_clearance_m = sim.clearance(start.position);
     info.min_clearance_m = least;
 
-    Route route;
-    route.actions = merged;
-    route.poses = *poses;
-    route.ground_start = ground;
-    route.target = target;
-    const WrittenInstruction text = writeInstruction(lm, route, rng);
-
-    sim::Episode e;
-    e.instruction = text.text;
-    e.start = start;
-    if (goal) {
-      e.goal = *goal;
-    } else {
-      e.goal.position = poses->back().position;
-      e.goal.radius_m = cfg.episode.goal_radius_m;
-    }
-    e.reference_path = std::move(*poses);
-    e.reference_actions = std::move(merged);
-    e.landmarks = text.landmarks;
-    e.clauses = text.clauses;
-    e.max_steps = limit;
-    return e;
+    const sim::Goal end =
+        goal ? *goal : sim::Goal{poses->back().position, cfg.episode.goal_radius_m};
+    return episodeFromReference(lm, start, std::move(merged), std::move(*poses), ground, target,
+                                end, limit, rng);
   }
 
   // Plans from `from` (after `raw`) to `goal` and finishes the episode.

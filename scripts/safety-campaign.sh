@@ -3,9 +3,11 @@
 # `fsdvln safety` over the five example worlds, with the shipped models.
 #   random     1,000 episodes per family, shield off and on, without faults and with the declared
 #              actuation noise and wind (the shield widened by their bound)
-#   learned    200 episodes per family for fsd, seq2seq, cma, reactive (shield off and on)
+#   learned    200 episodes per family for fsd, blind, seq2seq, cma, reactive (shield off and on)
 #   oracle     1,000 episodes per family and both validation splits, shield on (no intervention)
-#   fsd        the whole val_unseen split, shield off and on: what the shield costs in SR and SPL
+#   fsd        the whole val_unseen split, shield off and on: what the shield costs in SR and SPL;
+#              every family with the noise and wind; 1,000 val_unseen episodes with dropped and
+#              stalled frames
 # Usage: scripts/safety-campaign.sh FSDVLN DATASET_DIR OUT_DIR [THREADS]
 set -euo pipefail
 B="$1"; D="$2"; O="$3"; T="${4:-2}"
@@ -24,11 +26,16 @@ run random --worlds "${W[@]}" --families all --episodes 1000 --policy random \
   --model "$M/random.safetensors" --max-collision-rate 0
 run random-faults --worlds "${W[@]}" --families all --episodes 1000 --policy random \
   --model "$M/random.safetensors" --faults "$FAULTS" --max-collision-rate 0.005
-for p in fsd seq2seq cma reactive; do
-  model="$M/$p.safetensors"; [ "$p" = fsd ] && model="$M/fsd-default.safetensors"
+for p in fsd blind seq2seq cma reactive; do
+  model="$M/$p.safetensors"; case "$p" in fsd|blind) model="$M/fsd-default.safetensors";; esac
   run "$p" --worlds "${W[@]}" --families all --episodes 200 --policy "$p" --model "$model" \
     --max-collision-rate 0
 done
 run oracle --worlds "${W[@]}" --families all --episodes 1000 --policy oracle --shield on \
   --data "$D/val_seen.jsonl" "$D/val_unseen.jsonl" --max-collision-rate 0 --worst 0
 run fsd-val-unseen --data "$D/val_unseen.jsonl" --policy fsd --model "$M/fsd-default.safetensors"
+# a learned policy under the declared noise and wind, and under dropped and stalled frames
+run fsd-faults --worlds "${W[@]}" --families all --episodes 200 --policy fsd \
+  --model "$M/fsd-default.safetensors" --faults "$FAULTS" --max-collision-rate 0.005
+run fsd-frames --data "$D/val_unseen.jsonl" --data-limit 1000 --policy fsd \
+  --model "$M/fsd-default.safetensors" --faults "drop:p=0.3;stall:p=0.05,steps=5" --worst 0

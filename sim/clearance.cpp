@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+
+#include "core/minimize.h"
 
 namespace fsd::sim {
 
@@ -133,7 +136,6 @@ double ClearanceIndex::segmentClearance(Vec3 a, Vec3 b, double reach, Vec3* at, 
     const Vec3 d = b - a;
     const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
     constexpr double kTolerance = 1e-4;  // metres along the segment: the distance is 1-Lipschitz
-    constexpr double kGolden = 0.6180339887498949;
     for (int i : candidates) {
       const worlds::Primitive& prim = primitives_[static_cast<std::size_t>(i)];
       const double gap = aabbGap(worlds::boundsOf(prim), seg);
@@ -141,18 +143,7 @@ double ClearanceIndex::segmentClearance(Vec3 a, Vec3 b, double reach, Vec3* at, 
       auto f = [&](double t) { return worlds::distance(prim, a + d * t) - growth * t; };
       double lo = 0, hi = 1, t = 0, ft = f(0);
       if (length > kTolerance) {
-        double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
-        double f1 = f(x1), f2 = f(x2);
-        while ((hi - lo) * length > kTolerance) {
-          if (f1 <= f2) {
-            hi = x2, x2 = x1, f2 = f1;
-            x1 = hi - kGolden * (hi - lo), f1 = f(x1);
-          } else {
-            lo = x1, x1 = x2, f1 = f2;
-            x2 = lo + kGolden * (hi - lo), f2 = f(x2);
-          }
-        }
-        t = f1 <= f2 ? x1 : x2, ft = std::min(f1, f2);
+        std::tie(t, ft) = goldenSectionMin(f, lo, hi, length, kTolerance);
         // The ends themselves, which the bracket only approaches.
         if (const double f0 = f(0); f0 <= ft) t = 0, ft = f0;
         if (const double fe = f(1); fe < ft) t = 1, ft = fe;

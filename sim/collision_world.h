@@ -1,6 +1,9 @@
-// The Bullet collision world: a static object per worlds/ primitive (boxes, Z-cylinders,
-// spheres, convex hulls for frustums and cones) and the ground plane z = 0, against which a UAV
-// sphere is swept. Bullet stays behind this interface (pimpl) so that users never see it.
+// The collision world: the UAV sphere swept against the exact worlds/ primitives (boxes,
+// Z-cylinders, spheres, frustums and cones, the same geometry as clearance, occupancy and
+// rendering) and the ground plane z = 0. Bullet's dynamic AABB tree (btDbvtBroadphase) over the
+// primitives' bounds is the broad phase; the exact distance decides every contact (Bullet's own
+// sweep, in floats, missed cylinders far from the origin). Bullet stays behind this interface
+// (pimpl) so that users never see it.
 #pragma once
 
 #include <memory>
@@ -27,12 +30,16 @@ struct MoveCheck {
   std::optional<Contact> contact;  // set when blocked
 };
 
+// The sweep's resolution along a move, in metres (see CollisionWorld::checkMove).
+inline constexpr double kSweepToleranceM = 1e-6;
+
 struct CollisionConfig {
   double uav_radius = 0.5;
   // A blocked move stops this far before the contact, so that the UAV never rests touching.
   double contact_margin = 0.05;
-  // Bullet's margin around convex hulls (frustums, cones); boxes, cylinders and spheres are
-  // exact. Hulls grow by it, so a sweep errs on the side of a contact.
+  // Unused: it was Bullet's margin around the convex hulls of frustums and cones, which the
+  // exact sweep no longer builds. Kept, and still range-checked, so that code and
+  // configurations setting it keep working.
   double hull_margin = 0.01;
 };
 
@@ -55,11 +62,16 @@ class CollisionWorld {
 
   const Config& config() const { return config_; }
 
-  // The UAV sphere at p overlaps something (a building or the ground): the deepest contact.
+  // The UAV sphere at p overlaps something (a building or the ground: the exact distance from p
+  // below the radius): the deepest contact, at the nearest point of what it overlaps.
   std::optional<Contact> overlap(worlds::Vec3 p) const;
   // Sweeps the UAV sphere from `from` to `to`: free, or blocked with the safe fraction and the
-  // contact. A start that already overlaps is blocked at fraction 0. Not thread-safe (Bullet's
-  // queries use the world's scratch state).
+  // contact. A start that already overlaps is blocked at fraction 0. Exact against the
+  // primitives to kSweepToleranceM: a free move keeps the radius minus half of it from every
+  // primitive all along (and the radius from the ground); a blocked one's contact is within it
+  // of the first point of the segment where the sphere touches, at the primitive's nearest
+  // point, the normal from there to the sphere's centre. Not thread-safe (Bullet's queries and
+  // the candidate list use the world's scratch state).
   MoveCheck checkMove(worlds::Vec3 from, worlds::Vec3 to) const;
 
  private:

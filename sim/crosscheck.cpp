@@ -7,6 +7,7 @@
 #include <limits>
 #include <unordered_map>
 
+#include "core/minimize.h"
 #include "core/random.h"
 #include "core/text.h"
 #include "sim/clearance.h"
@@ -115,20 +116,7 @@ double segmentDistance(const Primitive& p, Vec3 a, Vec3 b, double* t_at) {
   double best_t = 0, best = f(0);
   if (const double fe = f(1); fe < best) best = fe, best_t = 1;
   if (length > 1e-5) {
-    constexpr double kGolden = 0.6180339887498949;
-    double lo = 0, hi = 1;
-    double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
-    double f1 = f(x1), f2 = f(x2);
-    while ((hi - lo) * length > 1e-5) {
-      if (f1 <= f2) {
-        hi = x2, x2 = x1, f2 = f1;
-        x1 = hi - kGolden * (hi - lo), f1 = f(x1);
-      } else {
-        lo = x1, x1 = x2, f1 = f2;
-        x2 = lo + kGolden * (hi - lo), f2 = f(x2);
-      }
-    }
-    const double t = f1 <= f2 ? x1 : x2, ft = std::min(f1, f2);
+    const auto [t, ft] = goldenSectionMin(f, 0.0, 1.0, length, 1e-5);
     if (ft < best) best = ft, best_t = t;
   }
   if (t_at) *t_at = best_t;
@@ -261,20 +249,8 @@ struct CrossCheck::Impl {
   bool clips(const Primitive& p, Vec3 o, Vec3 r, double t_hit) const {
     const double span = 2 * voxel / norm(r);
     auto f = [&](double t) { return worlds::signedDistance(p, o + r * t); };
-    constexpr double kGolden = 0.6180339887498949;
-    double lo = t_hit, hi = t_hit + span;
-    double x1 = hi - kGolden * (hi - lo), x2 = lo + kGolden * (hi - lo);
-    double f1 = f(x1), f2 = f(x2);
-    while ((hi - lo) * norm(r) > 1e-6) {
-      if (f1 <= f2) {
-        hi = x2, x2 = x1, f2 = f1;
-        x1 = hi - kGolden * (hi - lo), f1 = f(x1);
-      } else {
-        lo = x1, x1 = x2, f1 = f2;
-        x2 = lo + kGolden * (hi - lo), f2 = f(x2);
-      }
-    }
-    return std::min({f1, f2, f(t_hit + span)}) > -config.depth_clip_m;
+    const double least = goldenSectionMin(f, t_hit, t_hit + span, norm(r), 1e-6).second;
+    return std::min(least, f(t_hit + span)) > -config.depth_clip_m;
   }
 
   void disagree(FuzzReport& report, const std::string& kind, std::string what) const {

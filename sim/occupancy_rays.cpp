@@ -1,6 +1,7 @@
-// The occupancy map's ray walk: a 3D-DDA over the coarse cells that leaps across empty space,
-// OctoMap's castRay only in the octants holding occupied voxels, and each voxel hit refined with
-// the exact primitives near it; and the depth image cast through the camera.
+// The occupancy map's ray walk: a 3D-DDA over the coarse cells that leaps across empty space, a
+// voxel-by-voxel 3D-DDA (asking the tree about each voxel) only in the octants holding occupied
+// voxels, and each voxel hit refined with the exact primitives near it; and the depth image cast
+// through the camera.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -12,76 +13,100 @@
 namespace fsd::sim {
 
 using detail::kRefineWindowVoxels;
-using detail::pt;
 using worlds::Vec3;
 
 namespace {
-// A cast re-starts this many times past voxels that only graze a primitive (then the voxel
-// face is the answer).
-constexpr int kMaxRecasts = 16;
 // Rays leap over the empty box around a cell this far from any occupied one (nearer, a leap
 // costs more than the plain cell-by-cell steps it saves).
 constexpr int kLeap = 3;
+// OctoMap's key of the voxel [0, res) on each axis.
+constexpr long kKeyOffset = 32768;
 
-// Where the ray o + t r enters and leaves the axis-aligned cube of half size h around c
-// (entry clamped to t >= 0).
-std::pair<double, double> cubeSpan(Vec3 o, Vec3 r, Vec3 c, double h) {
-  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
-  const double oc[3] = {o.x - c.x, o.y - c.y, o.z - c.z}, rd[3] = {r.x, r.y, r.z};
-  for (int k = 0; k < 3; ++k) {
-    if (rd[k] == 0) continue;
-    const double ta = (-h - oc[k]) / rd[k], tb = (h - oc[k]) / rd[k];
-    t0 = std::max(t0, std::min(ta, tb));
-    t1 = std::min(t1, std::max(ta, tb));
-  }
-  return {t0, std::max(t0, t1)};
+long floorDiv(long a, long b) {
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
 }  // namespace
 
-// The first surface in [t_a, t_b] (OctoMap's castRay, refined by the exact primitives near
-// the voxel it stops at), or a negative number when there is none.
+// The first surface in [t_a, t_b]: a voxel-by-voxel walk (a 3D-DDA in doubles, by voxel index)
+// that asks the tree about each voxel, and refines the first occupied one with the exact
+// primitives near it; or a negative number when there is none. Each voxel is visited once: a
+// voxel the surface only passes near is stepped out of by its index, never by a nudge along the
+// ray (OctoMap's float castRay, restarted a little past such a voxel, could land back in it when
+// the ray ran nearly parallel to its face, and then answered with that face).
 double OccupancyMap::Impl::castSegment(Ray& q, double t_a, double t_b, std::size_t cell) const {
-  const octomap::point3d dir = pt(q.ray);
-  // castRay stops at voxel centres farther than its range: reach the last voxel of the span.
-  const double pad = res;
-  double t_from = std::max(t_a, q.t_skip);
-  for (int attempt = 0; attempt <= kMaxRecasts; ++attempt) {
-    const Vec3 o = q.origin + t_from * q.ray;
-    octomap::point3d end;
-    const double range = (std::min(t_b, q.limit) - t_from) * q.rn;
-    if (range <= 0) return -1;
-    if (!tree.castRay(pt(o), dir, end, true, range + pad)) return -1;
-    const Vec3 c{end.x(), end.y(), end.z()};
-    const auto span = cubeSpan(o, q.ray, c, 0.5 * res);
-    const double t_voxel = t_from + span.first;
-    if (t_voxel >= q.limit) return -1;
-    if (!q.refine || attempt == kMaxRecasts) return t_voxel;
-    // The exact surface lies in or just behind this voxel: ask the primitives near it.
-    const double cc[3] = {c.x, c.y, c.z};
-    int vc[3];
-    bool inside = true;
-    for (int a = 0; a < 3; ++a) {
-      vc[a] = static_cast<int>(std::floor(cc[a] / coarse)) - c0[a];
-      inside = inside && vc[a] >= 0 && vc[a] < n[a];
-    }
-    const std::size_t hit_cell = inside ? index(vc) : cell;
-    const double window = t_voxel + kRefineWindowVoxels * res * std::sqrt(3.0) / q.rn;
-    const double t_max = std::min(window, q.limit);
-    double best = std::numeric_limits<double>::infinity();
-    for (std::uint32_t k = first[hit_cell]; k < first[hit_cell + 1]; ++k) {
-      const auto t =
-          worlds::intersectRay(primitives[owners[k]], q.origin, q.ray, std::min(best, t_max));
-      if (t && *t < best) best = *t;
-    }
-    if (best <= window) return std::min(best, q.limit);
-    // Only a voxel the surface passes near was crossed, not the surface: go on past it, by
-    // more than float rounding of the origin (OctoMap works in floats: a point on a voxel
-    // face may land in the voxel just left).
-    t_from += span.second + 1e-4 * res / q.rn;
-    q.t_skip = t_from;  // the next span may start inside this voxel: not again
-    if (t_from >= t_b) return -1;
+  const double t_from = std::max(t_a, q.t_skip);
+  const double t_end = std::min(t_b, q.limit);
+  if (!(t_end > t_from)) return -1;
+  long v[3];
+  int step[3];
+  double t_next[3];
+  // Where the ray leaves voxel v along axis k, computed from v alone so that the same voxel
+  // always gives the same bits (t_skip is compared with it).
+  auto exitAlong = [&](int k) {
+    if (step[k] == 0) return std::numeric_limits<double>::infinity();
+    return ((static_cast<double>(v[k]) + (step[k] > 0 ? 1 : 0)) * res - q.o[k]) * q.inv[k];
+  };
+  for (int k = 0; k < 3; ++k) {
+    v[k] = static_cast<long>(std::floor((q.o[k] + t_from * q.r[k]) / res));
+    step[k] = q.r[k] > 0 ? 1 : (q.r[k] < 0 ? -1 : 0);
   }
-  return -1;
+  for (int k = 0; k < 3; ++k) t_next[k] = exitAlong(k);
+  auto nextAxis = [&] {
+    return t_next[0] < t_next[1] ? (t_next[0] < t_next[2] ? 0 : 2)
+                                 : (t_next[1] < t_next[2] ? 1 : 2);
+  };
+  // Rounding may put the start in a voxel the ray has already left (the one ending at t_skip):
+  // step on to the voxel it is in just after t_from.
+  for (int axis = nextAxis(); t_next[axis] <= t_from; axis = nextAxis()) {
+    v[axis] += step[axis];
+    t_next[axis] = exitAlong(axis);
+  }
+  // A voxel the refinement passed over leaves the exact result of its cell's primitives here.
+  std::size_t cached_cell = std::numeric_limits<std::size_t>::max();
+  double cached_best = 0;
+  double t_in = t_from;
+  for (;;) {
+    bool in_tree = true;
+    octomap::OcTreeKey key;
+    for (int k = 0; k < 3; ++k) {
+      const long kk = v[k] + kKeyOffset;
+      in_tree = in_tree && kk >= 0 && kk < 2 * kKeyOffset;
+      key[k] = static_cast<octomap::key_type>(kk);
+    }
+    const octomap::OcTreeNode* node = in_tree ? tree.search(key) : nullptr;
+    const int axis = nextAxis();
+    if (node && tree.isNodeOccupied(node)) {
+      if (t_in >= q.limit) return -1;
+      if (!q.refine) return t_in;
+      // The exact surface lies in or just behind this voxel: ask the primitives near it.
+      int vc[3];
+      bool inside = true;
+      for (int a = 0; a < 3; ++a) {
+        vc[a] = static_cast<int>(floorDiv(v[a], detail::kCoarse)) - c0[a];
+        inside = inside && vc[a] >= 0 && vc[a] < n[a];
+      }
+      const std::size_t hit_cell = inside ? index(vc) : cell;
+      if (hit_cell != cached_cell) {
+        double best = std::numeric_limits<double>::infinity();
+        for (std::uint32_t k = first[hit_cell]; k < first[hit_cell + 1]; ++k) {
+          const auto t =
+              worlds::intersectRay(primitives[owners[k]], q.origin, q.ray, std::min(best, q.limit));
+          if (t && *t < best) best = *t;
+        }
+        cached_cell = hit_cell;
+        cached_best = best;
+      }
+      const double window = t_in + kRefineWindowVoxels * res * std::sqrt(3.0) / q.rn;
+      if (cached_best <= window) return std::min(cached_best, q.limit);
+      // Only a voxel the surface passes near was crossed, not the surface: go on past it (the
+      // next segment may start inside this voxel: not again).
+      q.t_skip = t_next[axis];
+    }
+    if (t_next[axis] >= t_end) return -1;
+    t_in = t_next[axis];
+    v[axis] += step[axis];
+    t_next[axis] = exitAlong(axis);
+  }
 }
 
 // The octants of coarse cell `idx` that the ray crosses in [t_a, t_b], in order; OctoMap is

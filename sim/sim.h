@@ -8,6 +8,7 @@
 #include "sim/actions.h"
 #include "sim/clearance.h"
 #include "sim/collision_world.h"
+#include "sim/crosscheck.h"
 #include "sim/episode.h"
 #include "sim/metrics.h"
 #include "sim/move_safety.h"

@@ -27,6 +27,13 @@ CLI::App* setupFuzz(CLI::App& safety) {
     bool quiet = false;
   };
   auto args = std::make_shared<Args>();
+  // Strict: since the exact geometry decides every move and the depth walk is exact
+  // (docs/internals/crosscheck.md), nothing is allowed for Bullet's shapes or grazing rays.
+  args->config.bullet_allowances = false;
+  args->config.move_tol_m = 1e-4;
+  args->config.depth_grazing_deg = 90;
+  args->config.depth_graze_run_voxels = 1000;
+  args->config.depth_clip_m = 0;
   CLI::App* cmd = safety.add_subcommand(
       "fuzz",
       "Cross-check the simulator: random moves (half ending within 2 m of a surface) and depth "

@@ -4,9 +4,9 @@ namespace fsd::agent::eval {
 
 BlankFramesPolicy::BlankFramesPolicy(std::unique_ptr<Policy> inner,
                                      const worlds::CameraConfig& run_camera)
-    : inner_(std::move(inner)) {
-  if (inner_->needsFrames()) {
-    const worlds::CameraConfig c = inner_->camera().value_or(run_camera);
+    : PolicyWrapper(std::move(inner)) {
+  if (this->inner().needsFrames()) {
+    const worlds::CameraConfig c = this->inner().camera().value_or(run_camera);
     grey_ = cv::Mat(c.height, c.width, CV_8UC3, cv::Scalar::all(kBlankFrameLevel));
   }
 }
@@ -14,7 +14,7 @@ BlankFramesPolicy::BlankFramesPolicy(std::unique_ptr<Policy> inner,
 std::optional<sim::Action> BlankFramesPolicy::act(const Observation& observation) {
   Observation blank = observation;
   blank.rgb = grey_.empty() ? nullptr : &grey_;
-  return inner_->act(blank);
+  return PolicyWrapper::act(blank);
 }
 
 }  // namespace fsd::agent::eval

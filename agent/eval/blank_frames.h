@@ -14,22 +14,15 @@ namespace fsd::agent::eval {
 
 using agent::kBlankFrameLevel;  // the runtime's: the same grey in both ways of blanking
 
-class BlankFramesPolicy : public Policy {
+class BlankFramesPolicy : public PolicyWrapper {
  public:
   // `run_camera`: the size of the frames when the policy has no camera of its own.
   BlankFramesPolicy(std::unique_ptr<Policy> inner, const worlds::CameraConfig& run_camera);
 
-  std::string name() const override { return inner_->name(); }
   bool needsFrames() const override { return false; }
-  bool needsDepth() const override { return inner_->needsDepth(); }
-  bool timesDecisions() const override { return inner_->timesDecisions(); }
-  void reset(const PolicyContext& context) override { inner_->reset(context); }
   std::optional<sim::Action> act(const Observation& observation) override;
-  std::optional<std::uint64_t> vlsfVersion() const override { return inner_->vlsfVersion(); }
-  void annotate(sim::StepRecord& record) const override { inner_->annotate(record); }
 
  private:
-  std::unique_ptr<Policy> inner_;
   cv::Mat grey_;  // CV_8UC3, empty when the policy takes no frames
 };
 

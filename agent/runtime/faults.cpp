@@ -207,13 +207,16 @@ struct FaultyInputsPolicy::State {
 
 FaultyInputsPolicy::FaultyInputsPolicy(std::unique_ptr<Policy> inner, const FaultSpec& spec,
                                        std::uint64_t seed)
-    : inner_(std::move(inner)), spec_(spec), seed_(seed), state_(std::make_unique<State>(seed)) {}
+    : PolicyWrapper(std::move(inner)),
+      spec_(spec),
+      seed_(seed),
+      state_(std::make_unique<State>(seed)) {}
 
 FaultyInputsPolicy::~FaultyInputsPolicy() = default;
 
 void FaultyInputsPolicy::reset(const PolicyContext& context) {
   state_ = std::make_unique<State>(seed_);
-  inner_->reset(context);
+  PolicyWrapper::reset(context);
 }
 
 std::optional<sim::Action> FaultyInputsPolicy::act(const Observation& observation) {
@@ -261,13 +264,13 @@ std::optional<sim::Action> FaultyInputsPolicy::act(const Observation& observatio
     }
     o.depth = &s.depth;
   }
-  return inner_->act(o);
+  return PolicyWrapper::act(o);
 }
 
 void FaultyInputsPolicy::annotate(sim::StepRecord& record) const {
   if (!record.faults) record.faults.emplace();
   record.faults->frame_age_steps = state_->age;
-  inner_->annotate(record);
+  PolicyWrapper::annotate(record);
 }
 
 }  // namespace fsd::agent

@@ -73,24 +73,17 @@ class FaultInjector : public MoveDisturber {
 // Wraps a policy and hands it faulty inputs: dropped and stalled frames (the last frame it got
 // instead of the new one), noisy depth. Records the age of the frame behind each action in the
 // step record (StepRecord::faults.frame_age_steps).
-class FaultyInputsPolicy : public Policy {
+class FaultyInputsPolicy : public PolicyWrapper {
  public:
   FaultyInputsPolicy(std::unique_ptr<Policy> inner, const FaultSpec& spec, std::uint64_t seed);
   ~FaultyInputsPolicy() override;
 
-  std::string name() const override { return inner_->name(); }
-  bool needsFrames() const override { return inner_->needsFrames(); }
-  bool needsDepth() const override { return inner_->needsDepth(); }
-  std::optional<worlds::CameraConfig> camera() const override { return inner_->camera(); }
-  bool timesDecisions() const override { return inner_->timesDecisions(); }
   void reset(const PolicyContext& context) override;
   std::optional<sim::Action> act(const Observation& observation) override;
-  std::optional<std::uint64_t> vlsfVersion() const override { return inner_->vlsfVersion(); }
   void annotate(sim::StepRecord& record) const override;
 
  private:
   struct State;
-  std::unique_ptr<Policy> inner_;
   FaultSpec spec_;
   std::uint64_t seed_;
   std::unique_ptr<State> state_;

@@ -82,6 +82,31 @@ class Policy {
   virtual void annotate(sim::StepRecord& /*record*/) const {}
 };
 
+// A policy around another, forwarding everything to it: a wrapper (the safety shield, fault
+// injection, blank frames) overrides only what it changes, and passes annotate() on.
+class PolicyWrapper : public Policy {
+ public:
+  explicit PolicyWrapper(std::unique_ptr<Policy> inner) : inner_(std::move(inner)) {}
+  std::string name() const override { return inner_->name(); }
+  bool needsFrames() const override { return inner_->needsFrames(); }
+  bool needsDepth() const override { return inner_->needsDepth(); }
+  std::optional<worlds::CameraConfig> camera() const override { return inner_->camera(); }
+  bool timesDecisions() const override { return inner_->timesDecisions(); }
+  void reset(const PolicyContext& context) override { inner_->reset(context); }
+  std::optional<sim::Action> act(const Observation& observation) override {
+    return inner_->act(observation);
+  }
+  std::optional<std::uint64_t> vlsfVersion() const override { return inner_->vlsfVersion(); }
+  void annotate(sim::StepRecord& record) const override { inner_->annotate(record); }
+
+ protected:
+  Policy& inner() { return *inner_; }
+  const Policy& inner() const { return *inner_; }
+
+ private:
+  std::unique_ptr<Policy> inner_;
+};
+
 // Plays a fixed list of actions, then falls silent.
 class ScriptPolicy : public Policy {
  public:

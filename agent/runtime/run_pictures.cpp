@@ -47,6 +47,9 @@ cv::Mat drawRunMontage(const sim::Episode& episode, const std::vector<sim::StepR
     render::MontageCaption cap;
     cap.step = step;
     cap.action = r.action ? sim::toString(*r.action) : "";
+    // The safety shield flew this instead of what the policy proposed.
+    if (r.intervention)
+      cap.action += std::string(" (shield: ") + sim::toString(r.intervention->proposed) + ")";
     for (const sim::Clause& c : episode.clauses) {
       if (c.first + 1 == step) cap.note = c.text;
     }

@@ -117,18 +117,18 @@ ShieldDecision shieldMove(const sim::Simulator& sim, const ShieldConfig& config,
 
 ShieldedPolicy::ShieldedPolicy(std::unique_ptr<Policy> inner, const sim::Simulator& sim,
                                ShieldConfig config)
-    : inner_(std::move(inner)), sim_(sim), config_(config) {}
+    : PolicyWrapper(std::move(inner)), sim_(sim), config_(config) {}
 
 void ShieldedPolicy::reset(const PolicyContext& context) {
   last_.reset();
   interventions_ = 0;
   shield_seconds_ = 0;
-  inner_->reset(context);
+  PolicyWrapper::reset(context);
 }
 
 std::optional<sim::Action> ShieldedPolicy::act(const Observation& observation) {
   last_.reset();
-  const std::optional<sim::Action> proposed = inner_->act(observation);
+  const std::optional<sim::Action> proposed = PolicyWrapper::act(observation);
   if (!proposed || !observation.record) return proposed;
   const auto t0 = std::chrono::steady_clock::now();
   ShieldDecision d = shieldMove(sim_, config_, *observation.record, *proposed);
@@ -142,7 +142,7 @@ std::optional<sim::Action> ShieldedPolicy::act(const Observation& observation) {
 
 void ShieldedPolicy::annotate(sim::StepRecord& record) const {
   if (last_) record.intervention = last_;
-  inner_->annotate(record);
+  PolicyWrapper::annotate(record);
 }
 
 }  // namespace fsd::agent

@@ -44,20 +44,14 @@ struct ShieldDecision {
 ShieldDecision shieldMove(const sim::Simulator& sim, const ShieldConfig& config,
                           const sim::StepRecord& at, sim::Action proposed);
 
-class ShieldedPolicy : public Policy {
+class ShieldedPolicy : public PolicyWrapper {
  public:
   // `sim` must outlive the policy; it is only read (checkMove and clearance).
   ShieldedPolicy(std::unique_ptr<Policy> inner, const sim::Simulator& sim,
                  ShieldConfig config = {});
 
-  std::string name() const override { return inner_->name(); }
-  bool needsFrames() const override { return inner_->needsFrames(); }
-  bool needsDepth() const override { return inner_->needsDepth(); }
-  std::optional<worlds::CameraConfig> camera() const override { return inner_->camera(); }
-  bool timesDecisions() const override { return inner_->timesDecisions(); }
   void reset(const PolicyContext& context) override;
   std::optional<sim::Action> act(const Observation& observation) override;
-  std::optional<std::uint64_t> vlsfVersion() const override { return inner_->vlsfVersion(); }
   void annotate(sim::StepRecord& record) const override;
 
   // Interventions since reset().
@@ -66,7 +60,6 @@ class ShieldedPolicy : public Policy {
   double shieldSeconds() const { return shield_seconds_; }
 
  private:
-  std::unique_ptr<Policy> inner_;
   const sim::Simulator& sim_;
   ShieldConfig config_;
   std::optional<sim::ShieldIntervention> last_;

@@ -39,8 +39,9 @@ struct OccupancyMap::Impl {
   // Coarse cells of kCoarse^3 voxels, aligned with the voxels, over the occupied voxels' box:
   // `dist` is the Chebyshev distance (in cells, capped at kFar) to the nearest cell holding an
   // occupied voxel (0 for such a cell), so a ray leaps over empty space a whole empty box at a
-  // time; `octants` says which octants of a cell hold occupied voxels, so that OctoMap's
-  // castRay walks only those (a voxel-by-voxel walk of 100 m of empty street costs ~10 us).
+  // time; `octants` says which octants of a cell hold occupied voxels, so that the voxel walk
+  // (occupancy_rays.cpp) enters only those (a voxel-by-voxel walk of 100 m of empty street
+  // costs ~10 us).
   double coarse = 0;
   int c0[3] = {0, 0, 0}, n[3] = {0, 0, 0};
   std::vector<std::uint8_t> dist, octants;

@@ -125,3 +125,131 @@ TEST_CASE("fuzz: no position a random flight calls free lies within a radius of 
     CHECK(blocked > 0);
   }
 }
+
+namespace {
+// The least exact distance from the segment a-b to any of the primitives, by brute force.
+double leastDistance(const std::vector<fsd::worlds::Primitive>& prims, Vec3 a, Vec3 b,
+                     int samples = 20001) {
+  double least = 1e9;
+  for (int i = 0; i < samples; ++i) {
+    const Vec3 q = a + (static_cast<double>(i) / (samples - 1)) * (b - a);
+    for (const auto& p : prims) least = std::min(least, fsd::worlds::distance(p, q));
+  }
+  return least;
+}
+}  // namespace
+
+TEST_CASE(
+    "a move past a cylinder 200-300 m from the origin is blocked where the exact sphere first "
+    "touches it (Bullet's float sweep passed 4.5 cm inside the radius)",
+    "[sim][collision]") {
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("downtown"));
+  const auto prims = fsd::worlds::decompose(world);
+  const CollisionWorld cw(world, prims);
+  const Vec3 from{202.82807234859163, -210.4326441273959, 66.42900246820236};
+  const Vec3 to{201.00783161667368, -213.50551623541574, 62.61375099503156};
+  // The segment passes 0.445 m from building b0005's cylinder.
+  CHECK(leastDistance(prims, from, to) == Approx(0.4453).margin(1e-3));
+  const MoveCheck m = cw.checkMove(from, to);
+  REQUIRE_FALSE(m.free);
+  REQUIRE(m.contact);
+  CHECK(m.contact->building == "b0005");
+  // Where it stops (the margin added back) the sphere touches: the exact distance is the radius.
+  const double length = norm(to - from);
+  const Vec3 stop = from + (m.fraction + 0.05 / length) * (to - from);
+  double at_stop = 1e9;
+  for (const auto& p : prims) at_stop = std::min(at_stop, fsd::worlds::distance(p, stop));
+  CHECK(at_stop == Approx(0.5).margin(1e-5));
+  // The part flown keeps the radius, and the contact is on the cylinder, a radius from the
+  // centre, the normal pointing from it to the centre.
+  CHECK(leastDistance(prims, from, m.reached) >= 0.5);
+  double on_surface = 1e9;
+  for (const auto& p : prims) {
+    on_surface = std::min(on_surface, std::abs(fsd::worlds::signedDistance(p, m.contact->point)));
+  }
+  CHECK(on_surface < 1e-6);
+  CHECK(norm(m.contact->point - stop) == Approx(0.5).margin(1e-5));
+  const Vec3 n = normalized(stop - m.contact->point);
+  CHECK(dot(n, m.contact->normal) == Approx(1).margin(1e-6));
+}
+
+TEST_CASE(
+    "a level move into a cylinder's side has its contact at the sphere's height (Bullet's was "
+    "0.5 m above it)",
+    "[sim][collision]") {
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("demo"));
+  const auto prims = fsd::worlds::decompose(world);
+  const CollisionWorld cw(world, prims);
+  const Vec3 from{73.85518042821722, 10.928218753678149, 32.21376656914814};
+  const Vec3 to{79.92734629010168, 17.571170036486492, 32.21376656914814};
+  const MoveCheck m = cw.checkMove(from, to);
+  REQUIRE_FALSE(m.free);
+  REQUIRE(m.contact);
+  const Vec3 stop = from + (m.fraction + 0.05 / norm(to - from)) * (to - from);
+  // A level move meets a vertical side: the contact at the centre's height, a radius away,
+  // on the surface of a cylinder of the building it names, the normal horizontal.
+  CHECK(m.contact->point.z == Approx(from.z).margin(1e-6));
+  CHECK(norm(m.contact->point - stop) == Approx(0.5).margin(1e-5));
+  CHECK(std::abs(m.contact->normal.z) < 1e-6);
+  bool on_named_cylinder = false;
+  for (const auto& p : prims) {
+    if (p.kind != fsd::worlds::PrimitiveKind::Cylinder) continue;
+    if (world.buildings[static_cast<std::size_t>(p.building)].id != m.contact->building) continue;
+    on_named_cylinder =
+        on_named_cylinder || std::abs(fsd::worlds::signedDistance(p, m.contact->point)) < 1e-6;
+  }
+  CHECK(on_named_cylinder);
+  // The stop itself: the sphere there touches, and only just.
+  double at_stop = 1e9;
+  for (const auto& p : prims) at_stop = std::min(at_stop, fsd::worlds::distance(p, stop));
+  CHECK(at_stop == Approx(0.5).margin(1e-5));
+}
+
+TEST_CASE("the sweep is exact against round frustums and box corners, not Bullet's hulls",
+          "[sim][collision]") {
+  // A cone of 10 m radius: Bullet's hull was a 24-gon inscribed in its base, up to 8.6 cm
+  // inside it between two of its points; a box's corner was rounded by Bullet's 4 cm margin.
+  fsd::worlds::Primitive cone;
+  cone.kind = fsd::worlds::PrimitiveKind::Frustum;
+  cone.round = true;
+  cone.building = 0;
+  cone.center = {0, 0, 0};
+  cone.bottom_radius = 10;
+  cone.height = 8;
+  fsd::worlds::Primitive box;
+  box.building = 1;
+  box.center = {40, 0, 10};
+  box.half = {5, 5, 10};
+  const auto world = fsd::test::worldOf(
+      R"({"id": "cone", "shape": "box", "center": [0, 0], "size": [1, 1], "height": 1},)"
+      R"({"id": "box", "shape": "box", "center": [40, 0], "size": [1, 1], "height": 1})");
+  const std::vector<fsd::worlds::Primitive> prims{cone, box};
+  const CollisionWorld cw(world, prims);
+  // Level moves along y at z = 1 past the cone's side, half-way between two hull points
+  // (7.5 deg), where the cone's radius is 10 - 1.25 = 8.75 m: a gap of 1 mm under and over
+  // the UAV radius.
+  const double a = fsd::worlds::degToRad(7.5);
+  const Vec3 u{std::cos(a), std::sin(a), 0}, along{-std::sin(a), std::cos(a), 0};
+  // The distance from the centre at height z to a cone's side is (rho - r(z)) cos(slope).
+  const double slope = std::atan(10.0 / 8.0), cos_slope = std::cos(slope);
+  for (double gap : {-1e-3, 1e-3}) {
+    const double rho = 8.75 + (0.5 + gap) / cos_slope;
+    const Vec3 mid = rho * u + Vec3{0, 0, 1};
+    const MoveCheck m = cw.checkMove(mid - 3.0 * along, mid + 3.0 * along);
+    INFO("gap " << gap);
+    CHECK(m.free == (gap > 0));
+    if (!m.free) CHECK(m.contact->building == "cone");
+  }
+  // Diagonally past the box's vertical edge at (35, 5): 1 mm inside and outside the radius.
+  for (double gap : {-1e-3, 1e-3}) {
+    const double d = (0.5 + gap) / std::sqrt(2.0);
+    const MoveCheck m = cw.checkMove({31 - d, 1 + d, 10}, {39 - d, 9 + d, 10});
+    INFO("gap " << gap);
+    CHECK(m.free == (gap > 0));
+    if (!m.free) {
+      CHECK(m.contact->building == "box");
+      CHECK(m.contact->point.x == Approx(35).margin(1e-6));
+      CHECK(m.contact->point.y == Approx(5).margin(1e-6));
+    }
+  }
+}

@@ -1,10 +1,13 @@
 // The fuzz cross-check of collisions and depth (sim/crosscheck.h): on every shipped world on a
-// CI budget, no disagreement but the rare known ones; disagreements found, and described, when
-// the exact geometry is not the simulator's. The long job: FSDVLN_FUZZ_MOVES=100000 (moves per
-// world) makes the first test a longer fuzz that prints its reports (docs/internals/crosscheck.md).
+// CI budget, no disagreement at all, with no allowance for Bullet's shapes (the sweep is exact
+// against the primitives); disagreements found, and described, when the exact geometry is not
+// the simulator's. The long job: FSDVLN_FUZZ_MOVES=100000 (moves per world, and optionally
+// FSDVLN_FUZZ_SEED) makes the first test a longer fuzz that prints its reports
+// (docs/internals/crosscheck.md).
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -53,24 +56,41 @@ long long countOf(const FuzzReport& r, const std::string& kind) {
   return r.by_kind.count(kind) ? r.by_kind.at(kind) : 0;
 }
 
-// What the fuzz must find on the shipped worlds: no blocked move that touches nothing, and the
-// known simulator issues (docs/internals/crosscheck.md, "Findings") no more often than seen,
-// which at the CI budget means never; the [!mayfail] test below holds them to zero. They are:
-// Bullet's sweep against a cylinder far from the origin passing (or stopping) a few centimetres
-// inside the radius, about 1 in 100,000 moves; Bullet's contact points on cylinders off the
-// sphere (z is wrong); phantom depth hits where the ray walk re-enters the voxel it just left.
+// What the fuzz must find on the shipped worlds: nothing, with nothing allowed for Bullet's
+// shapes or for grazing rays. The sweep is exact against the primitives (to 1e-6 m) and every
+// depth pixel is the exact ray-primitive distance (in floats): the three simulator issues the
+// fuzz found (Bullet's float sweep missing cylinders far from the origin, Bullet's contact
+// points on cylinders, phantom depth hits where the ray walk re-entered the voxel it had just
+// left) are fixed, and held at zero (docs/internals/crosscheck.md, "Findings").
 void checkShipped(const FuzzReport& r) {
-  CHECK(countOf(r, "blocked_no_touch") == 0);
-  CHECK((countOf(r, "free_too_close") + countOf(r, "flown_too_close")) * 10000 <= r.moves);
-  CHECK((countOf(r, "contact_off_surface") + countOf(r, "contact_off_sphere")) * 10 <= r.blocked);
-  CHECK(r.depth_pixels_off * 10000 <= r.rays);
+  for (const char* kind : {"free_too_close", "flown_too_close", "blocked_no_touch",
+                           "contact_off_surface", "contact_off_sphere", "depth"}) {
+    INFO(kind);
+    CHECK(countOf(r, kind) == 0);
+  }
+  CHECK(r.disagreement_count == 0);
+  CHECK(r.depth_pixels_off == 0);
+  CHECK(r.min_free_gap_m >= -1e-4);
+  CHECK(r.max_blocked_gap_m <= 1e-4);
+  CHECK(r.max_depth_error_m <= 1e-4);  // 3.8e-6 m in the long job: max_range 100 in floats
 }
 
-// The CI fuzz: 1,000 moves per shipped world, or FSDVLN_FUZZ_MOVES for the long job.
-FuzzConfig ciConfig(bool long_job) {
+// The CI fuzz: 1,000 moves per shipped world, or FSDVLN_FUZZ_MOVES (and FSDVLN_FUZZ_SEED) for
+// the long job. Strict: moves held to 0.1 mm without Bullet's shape model (the sweep resolves
+// to 1e-6 m, the checker's segment search to 1e-5 m), and depth compared both ways at every
+// pixel, the grazing rules off (docs/internals/crosscheck.md, "Tolerances").
+FuzzConfig ciConfig(bool long_job, std::uint64_t seed = 1) {
   FuzzConfig config;
   config.moves = long_job ? movesFromEnv(1000) : 1000;
-  config.seed = 1;
+  config.seed = seed;
+  if (const char* s = std::getenv("FSDVLN_FUZZ_SEED"); long_job && s && *s) {
+    config.seed = std::strtoull(s, nullptr, 10);
+  }
+  config.bullet_allowances = false;
+  config.move_tol_m = 1e-4;
+  config.depth_grazing_deg = 90;
+  config.depth_graze_run_voxels = 1000;
+  config.depth_clip_m = 0;
   return config;
 }
 }  // namespace
@@ -104,19 +124,19 @@ TEST_CASE(
     CHECK(r.near >= config.moves * 4 / 10);
     CHECK(r.blocked >= config.moves / 20);
     CHECK(r.images == config.moves / config.depth_every);
-    CHECK(r.rays >= r.images * 32 * 32 * 9 / 10);
+    CHECK(r.rays >= r.images * 32 * 32 * 999 / 1000);  // the grazing rules are off
   }
 }
 
 TEST_CASE(
-    "fuzz: no disagreement of any kind on the shipped worlds (known simulator issues: sweeps "
-    "past cylinders, contact points on cylinders, phantom depth hits)",
-    "[sim][crosscheck][!mayfail]") {
+    "fuzz: no disagreement of any kind on the shipped worlds with another seed (the fixed "
+    "issues: sweeps past cylinders, contact points on cylinders, phantom depth hits)",
+    "[sim][crosscheck]") {
   for (const auto& file : shippedWorlds()) {
     const Simulator sim(fsd::worlds::loadWorld(file));
-    const FuzzReport r = fuzzWorld(sim, ciConfig(false));
+    const FuzzReport r = fuzzWorld(sim, ciConfig(false, 2));
     INFO(file << ": " << fuzzReportText(r));
-    CHECK(r.disagreement_count == 0);
+    checkShipped(r);
   }
 }
 

@@ -192,3 +192,59 @@ TEST_CASE("depth: the same image whatever the number of threads", "[sim][depth]"
   const auto b = parallel.castDepthImage(pose, cam(48, -10));
   CHECK(a.depth == b.depth);
 }
+
+TEST_CASE(
+    "depth: a ray nearly parallel to the face of a voxel it leaves walks on to the surface "
+    "(no phantom hit at that voxel)",
+    "[sim][depth]") {
+  // The fuzz cross-check's case (downtown): OctoMap's walk, restarted a little past a voxel
+  // without a hit, landed back in it and read 1.04 m where the box is at 5.72 m.
+  const auto world = fsd::worlds::loadWorld(fsd::test::exampleWorld("downtown"));
+  const auto prims = fsd::worlds::decompose(world);
+  const OccupancyMap map(prims);
+  CameraConfig c = cam(32, -44.13792609221197);
+  const Camera camera(c);
+  const Pose pose{{282.0061499453726, 124.89193956863133, 12.217981469430372}, 1.6908570496605146};
+  const auto img = map.castDepthImage(pose, c);
+  const double exact = exactDepth(prims, pose.position, camera.pixelRay(pose, 17, 13), c.max_range);
+  CHECK(exact == Approx(5.720505).margin(1e-5));
+  CHECK(img.at(17, 13) == Approx(exact).margin(1e-4));
+  // The whole image, while at it: every pixel within a voxel, none deeper than exact.
+  for (int v = 0; v < c.height; ++v) {
+    for (int u = 0; u < c.width; ++u) {
+      const double e = exactDepth(prims, pose.position, camera.pixelRay(pose, u, v), c.max_range);
+      INFO("pixel " << u << "," << v);
+      CHECK(img.at(u, v) <= e + 1e-4);
+      CHECK(img.at(u, v) >= e - 1.0);
+    }
+  }
+}
+
+TEST_CASE("depth: rays along the faces of voxels, axis-parallel or nearly, see the surface behind",
+          "[sim][depth]") {
+  // A long wall whose face x = 10.5 is half-way through a column of voxels (x 10..11, all of
+  // them marked), and a box 85 m down the wall; rays run along the wall 0.1-0.5 m from its face,
+  // through 85 voxels that the surface only passes near (the old walk gave up after 16 and read
+  // the 16th voxel's face), some exactly along voxel faces (x = 11, z = 4), some off them by
+  // 1e-9 to 1e-3 of their length, crossing the faces on the way.
+  fsd::worlds::Primitive wall;
+  wall.center = {10, 40, 10};
+  wall.half = {0.5, 40, 10};
+  fsd::worlds::Primitive box;
+  box.center = {12, 90, 10};
+  box.half = {3, 2, 10};
+  const std::vector<fsd::worlds::Primitive> prims{wall, box};
+  const OccupancyMap map(prims);
+  for (double x : {10.6, 10.95, 11.0}) {
+    for (double tilt : {0.0, 1e-9, 1e-6, 1e-3, -1e-6}) {
+      for (double z : {4.0, 4.5}) {
+        const Vec3 o{x, 3, z};
+        const Vec3 r{tilt, 1, tilt};
+        const double exact = exactDepth(prims, o, r, 200);
+        INFO("x " << x << " tilt " << tilt << " z " << z << " exact " << exact);
+        REQUIRE(exact < 100);
+        CHECK(map.castRay(o, r, 200) == Approx(exact).margin(1e-6));
+      }
+    }
+  }
+}

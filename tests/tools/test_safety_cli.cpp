@@ -86,3 +86,16 @@ TEST_CASE("fsdvln safety refuses bad flags with one line and writes nothing", "[
     CHECK_FALSE(fs::exists(dir / "x"));
   }
 }
+
+TEST_CASE("fsdvln safety fuzz cross-checks the simulator on the shipped worlds",
+          "[tools][safety]") {
+  const auto r = runFsdvln("safety fuzz --worlds '" + exampleWorld("demo") + "' '" +
+                           exampleWorld("village") + "' --moves 400 --quiet");
+  INFO(r.err);
+  CHECK(r.exit_code == 0);
+  CHECK(r.out.find("400 moves (") != std::string::npos);
+  CHECK(r.out.find("no disagreements") != std::string::npos);
+  const auto bad = runFsdvln("safety fuzz --worlds '" + exampleWorld("demo") + "' --moves 0");
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("--moves") != std::string::npos);
+}
