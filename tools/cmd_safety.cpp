@@ -136,7 +136,7 @@ void setupSafety(CLI::App& parent) {
                   "budget: the collision rate of every family (0..1), shield on (off with "
                   "--shield off)");
   cmd->add_option("--min-clearance", args->min_clearance,
-                  "budget: the least clearance along every flight after its start (m)");
+                  "budget: the least clearance along every flight, its start included (m)");
   cmd->add_option("--worst", c.worst, "run dumps of the N worst flights per family and setting")
       ->capture_default_str()
       ->check(fsd::tools::integerFrom(0, 100));
@@ -169,8 +169,12 @@ void setupSafety(CLI::App& parent) {
         throw FlagError("--families: unknown family '" + word +
                         "' (valid: " + fsd::instructions::kFamilyNames + ", all)");
       }
-      if (std::find(config.families.begin(), config.families.end(), *f) != config.families.end())
+      if (std::find(config.families.begin(), config.families.end(), *f) != config.families.end()) {
+        // After `all` a family is there already; named twice by itself is a mistake.
+        if (std::find(args->families.begin(), args->families.end(), "all") != args->families.end())
+          continue;
         throw FlagError("--families: '" + word + "' given twice");
+      }
       config.families.push_back(*f);
     }
     if (config.families.empty() && config.data.empty())
@@ -198,11 +202,14 @@ void setupSafety(CLI::App& parent) {
       throw FlagError("--max-collision-rate: expected 0 to 1, got " +
                       fsd::fixed(*args->max_rate, 4));
     if (args->min_clearance && !(*args->min_clearance >= 0 && *args->min_clearance <= 100))
-      throw FlagError("--min-clearance: expected 0 to 100 m");
+      throw FlagError("--min-clearance: expected 0 to 100 m, got " +
+                      fsd::fixed(*args->min_clearance, 2));
     if (!(config.margins.building_m >= 0 && config.margins.building_m <= 50))
-      throw FlagError("--margin: expected 0 to 50 m");
+      throw FlagError("--margin: expected 0 to 50 m, got " +
+                      fsd::fixed(config.margins.building_m, 2));
     if (!(config.margins.min_altitude_m >= 0 && config.margins.min_altitude_m <= 100))
-      throw FlagError("--min-altitude: expected 0 to 100 m");
+      throw FlagError("--min-altitude: expected 0 to 100 m, got " +
+                      fsd::fixed(config.margins.min_altitude_m, 2));
     config.max_collision_rate = args->max_rate;
     config.min_clearance_m = args->min_clearance;
     config.convention = fsd::tools::asFlagError(

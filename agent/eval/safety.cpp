@@ -227,25 +227,33 @@ void writeCollisionsPng(const std::map<std::string, worlds::World>& worldsByPath
     maps.push_back(image);
   }
   if (maps.empty()) return;
-  int height = 0;
-  for (const cv::Mat& m : maps) height = std::max(height, m.rows);
-  for (cv::Mat& m : maps) {
-    if (m.rows < height)
-      cv::copyMakeBorder(m, m, 0, height - m.rows, 0, 0, cv::BORDER_CONSTANT, cv::Scalar::all(255));
+  // A grid of up to three maps per row, every cell the size of the largest map.
+  int height = 0, width = 0;
+  for (const cv::Mat& m : maps) height = std::max(height, m.rows), width = std::max(width, m.cols);
+  const int cols = std::min<int>(3, static_cast<int>(maps.size()));
+  const int rows = (static_cast<int>(maps.size()) + cols - 1) / cols;
+  cv::Mat all(rows * height, cols * width, CV_8UC3, cv::Scalar::all(255));
+  for (std::size_t i = 0; i < maps.size(); ++i) {
+    const int r = static_cast<int>(i) / cols, c = static_cast<int>(i) % cols;
+    maps[i].copyTo(all(cv::Rect(c * width, r * height, maps[i].cols, maps[i].rows)));
   }
-  cv::Mat all;
-  cv::hconcat(maps, all);
   render::writePng(path, all);
 }
 
 }  // namespace
 
 const FolderKind& safetyKind() {
-  static const FolderKind kind{"a safety report",
-                               "summary.json",
-                               kSafetySchema,
-                               {"episodes.jsonl", "report.md", "timing.jsonl", "clearance.png",
-                                "collisions.png", "episodes/*.jsonl", "worlds/*", "dumps/*"}};
+  static const FolderKind kind = [] {
+    FolderKind k{"a safety report",
+                 "summary.json",
+                 kSafetySchema,
+                 {"episodes.jsonl", "report.md", "timing.jsonl", "clearance.png", "collisions.png",
+                  "episodes/*.jsonl", "worlds/*"}};
+    // The worst flights' run dumps, whatever a run dump holds.
+    k.contents.push_back("dumps/*/trajectory.json");
+    for (const std::string& c : runDumpKind().contents) k.contents.push_back("dumps/*/" + c);
+    return k;
+  }();
   return kind;
 }
 
@@ -268,7 +276,7 @@ SafetyReport runSafety(const SafetyConfig& config,
                        const std::function<void(const SafetyProgress&)>& progress) {
   // ---- inputs, all checked before anything is written
   if (config.threads < 1)
-    throw Error("threads: expected at least 1, got " + std::to_string(config.threads));
+    throw Error("--threads: expected at least 1, got " + std::to_string(config.threads));
   if (config.families.empty() && config.data.empty())
     throw Error("--families: expected at least one family (" +
                 std::string(instructions::kFamilyNames) + ") or a --data file");
@@ -279,14 +287,18 @@ SafetyReport runSafety(const SafetyConfig& config,
                 std::to_string(config.episodes));
   if (config.max_collision_rate &&
       !(*config.max_collision_rate >= 0 && *config.max_collision_rate <= 1))
-    throw Error("--max-collision-rate: expected 0 to 1");
+    throw Error("--max-collision-rate: expected 0 to 1, got " +
+                fsd::fixed(*config.max_collision_rate, 4));
   if (!(config.near_miss_m > 0 && config.near_miss_m <= 100))
-    throw Error("--near-miss: expected more than 0 and at most 100 m");
+    throw Error("--near-miss: expected more than 0 and at most 100 m, got " +
+                fsd::fixed(config.near_miss_m, 2));
   if (!(config.margins.building_m >= 0 && config.margins.building_m <= 50))
     throw Error("--margin: expected 0 to 50 m, got " + fsd::fixed(config.margins.building_m, 2));
   if (!(config.margins.min_altitude_m >= 0 && config.margins.min_altitude_m <= 100))
-    throw Error("--min-altitude: expected 0 to 100 m");
-  if (config.worst < 0 || config.worst > 100) throw Error("--worst: expected 0 to 100 episodes");
+    throw Error("--min-altitude: expected 0 to 100 m, got " +
+                fsd::fixed(config.margins.min_altitude_m, 2));
+  if (config.worst < 0 || config.worst > 100)
+    throw Error("--worst: expected 0 to 100 episodes, got " + std::to_string(config.worst));
 
   PolicyOptions base;
   base.model_path = config.model;
@@ -341,10 +353,10 @@ SafetyReport runSafety(const SafetyConfig& config,
       if (!worldFiles.count(e.world_path))
         worldFiles.emplace(e.world_path, worlds::loadWorld(e.world_path));
     if (oracle) {
-      for (const sim::Episode& e : s.episodes)
-        if (e.reference_actions.empty())
-          throw Error(path + ": episode \"" + e.episode_id +
-                      "\": the oracle needs reference_actions, there are none");
+      for (std::size_t k = 0; k < s.episodes.size(); ++k)
+        if (s.episodes[k].reference_actions.empty())
+          throw Error(path + ": episode \"" + s.episodes[k].episode_id +
+                      "\": /reference_actions: expected the oracle's reference actions, got none");
     }
     families.push_back(std::move(s));
   }
@@ -364,19 +376,18 @@ SafetyReport runSafety(const SafetyConfig& config,
     fs::create_directories(stage / "worlds");
     for (const WorldCopy& c : copies) writeFileAtomic((stage / c.file).string(), c.bytes);
     std::vector<std::vector<int>> usable(families.size());  // world indices per family
-    {
+    for (std::size_t w = 0; w < copies.size(); ++w) {
+      sim::Simulator simulator(worldFiles.at(copies[w].source), config.environment.sim);
+      instructions::ScenarioGenerator generator(simulator, config.scenarios);
       for (std::size_t f = 0; f < families.size(); ++f) {
-        if (!families[f].generated) continue;
-        const auto family = *instructions::parseFamily(families[f].name);
-        for (std::size_t w = 0; w < copies.size(); ++w) {
-          sim::Simulator simulator(worldFiles.at(copies[w].source), config.environment.sim);
-          instructions::ScenarioGenerator generator(simulator, config.scenarios);
-          if (generator.available(family)) usable[f].push_back(static_cast<int>(w));
-        }
-        if (usable[f].empty())
-          throw Error("--families: " + families[f].name +
-                      ": none of the worlds has a place for it");
+        if (families[f].generated &&
+            generator.available(*instructions::parseFamily(families[f].name)))
+          usable[f].push_back(static_cast<int>(w));
       }
+    }
+    for (std::size_t f = 0; f < families.size(); ++f) {
+      if (families[f].generated && usable[f].empty())
+        throw Error("--families: " + families[f].name + ": none of the worlds has a place for it");
     }
     std::vector<std::pair<std::size_t, long long>> jobs;
     for (std::size_t f = 0; f < families.size(); ++f) {
@@ -449,6 +460,24 @@ SafetyReport runSafety(const SafetyConfig& config,
   if (config.widen) shieldConfig.faults = config.faults;
   const bool inputFaults = config.faults.frames() || config.faults.depth();
 
+  // Each family's own stream (not its place in --families): a generated family by its kind, a
+  // data file by its name.
+  std::vector<std::uint64_t> familyStreams;
+  for (const FamilySet& f : families) {
+    if (f.generated) {
+      familyStreams.push_back(1000 +
+                              static_cast<std::uint64_t>(*instructions::parseFamily(f.name)));
+    } else {
+      const std::string h = sha256Hex(f.name);
+      familyStreams.push_back(std::stoull(h.substr(0, 15), nullptr, 16));
+    }
+  }
+  // The faults of episode i of a family: the same for both shield settings.
+  auto faultSeed = [&](const Job& job) {
+    return mixSeed(mixSeed(mixSeed(config.seed, familyStreams[job.family]),
+                           static_cast<std::uint64_t>(job.index)),
+                   1);
+  };
   auto policyFor = [&](const Job& job, const sim::Simulator& simulator) {
     const sim::Episode& e = families[job.family].episodes[static_cast<std::size_t>(job.index)];
     PolicyOptions o = base;
@@ -463,14 +492,10 @@ SafetyReport runSafety(const SafetyConfig& config,
     std::unique_ptr<Policy> policy = makePolicy(config.policy, o);
     if (inputFaults)
       policy = std::make_unique<FaultyInputsPolicy>(std::move(policy), config.faults,
-                                                    mixSeed(o.seed, 2));
+                                                    mixSeed(faultSeed(job), 2));
     if (job.shield)
       policy = std::make_unique<ShieldedPolicy>(std::move(policy), simulator, shieldConfig);
     return policy;
-  };
-  auto faultSeed = [&](const Job& job) {
-    return mixSeed(mixSeed(mixSeed(config.seed, job.family), static_cast<std::uint64_t>(job.index)),
-                   1);
   };
 
   std::vector<Flight> flights(jobs.size());

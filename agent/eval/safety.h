@@ -51,7 +51,7 @@ struct SafetyConfig {
   std::uint64_t seed = 0;
   // Budgets, checked on the shielded runs (the unshielded ones with --shield off).
   std::optional<double> max_collision_rate;  // per family, 0..1
-  std::optional<double> min_clearance_m;     // least clearance after the start, every episode
+  std::optional<double> min_clearance_m;     // least clearance of every flight (start included)
   int worst = 1;                             // run dumps of the worst episodes per family and
                                              // shield setting
   std::string out;
@@ -72,7 +72,7 @@ struct FamilyResult {
   long long episodes = 0, collisions = 0, successes = 0, near_miss_episodes = 0;
   long long steps = 0, interventions = 0, episodes_with_intervention = 0;
   double spl = 0;                       // mean
-  std::vector<double> min_clearance_m;  // per episode, after the start
+  std::vector<double> min_clearance_m;  // per flight, along its whole path, the start included
 };
 
 struct SafetyReport {

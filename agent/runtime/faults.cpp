@@ -1,5 +1,6 @@
 #include "agent/runtime/faults.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <opencv2/core.hpp>
@@ -39,11 +40,18 @@ std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+// The shortest decimal text that reads back as the same double (90, 0.25, 0.0000001); the
+// exponent form only for what has no short decimal one.
 std::string shortNumber(double v) {
-  std::string s = fsd::format("%.6f", v);
-  while (!s.empty() && s.back() == '0') s.pop_back();
-  if (!s.empty() && s.back() == '.') s.pop_back();
-  return s;
+  for (int decimals = 0; decimals <= 17; ++decimals) {
+    const std::string s = fsd::format("%.*f", decimals, v);
+    if (std::strtod(s.c_str(), nullptr) == v) return s;
+  }
+  for (int digits = 1; digits <= 17; ++digits) {
+    const std::string s = fsd::format("%.*g", digits, v);
+    if (std::strtod(s.c_str(), nullptr) == v) return s;
+  }
+  return fsd::format("%.17g", v);
 }
 
 }  // namespace
@@ -89,8 +97,9 @@ FaultSpec parseFaultSpec(const std::string& text) {
     if (seen[slot]) throw Error(where + ": fault '" + name + "' given twice");
     seen[slot] = true;
     if (colon == std::string::npos || trim(item.substr(colon + 1)).empty()) {
-      throw Error(where + ": expected " + name + ":KEY=VALUE[,KEY=VALUE]");
+      throw Error(where + ": expected " + name + ":KEY=VALUE[,KEY=VALUE], got no keys");
     }
+    std::vector<std::string> given;
     for (const std::string& pairRaw : split(item.substr(colon + 1), ',')) {
       const std::string pair = trim(pairRaw);
       const auto eq = pair.find('=');
@@ -104,6 +113,9 @@ FaultSpec parseFaultSpec(const std::string& text) {
           valid += (valid.empty() ? "" : ", ") + std::string(candidate.name);
         throw Error(where + ": unknown key '" + key + "' (valid: " + valid + ")");
       }
+      if (std::find(given.begin(), given.end(), key) != given.end())
+        throw Error(where + ": " + key + " given twice");
+      given.push_back(key);
       const std::string value = eq == std::string::npos ? "" : trim(pair.substr(eq + 1));
       char* end = nullptr;
       const double v = std::strtod(value.c_str(), &end);
@@ -119,7 +131,8 @@ FaultSpec parseFaultSpec(const std::string& text) {
     }
     if (slot == 3) {
       if (stallSteps != std::floor(stallSteps) || stallSteps < 1) {
-        throw Error(where + ": steps: expected a whole number of at least 1");
+        throw Error(where + ": steps: expected a whole number of at least 1, got " +
+                    shortNumber(stallSteps));
       }
       spec.stall_steps = static_cast<int>(stallSteps);
     }
@@ -158,10 +171,12 @@ struct FaultInjector::State {
 
 FaultInjector::FaultInjector(const FaultSpec& spec, const sim::SimulatorConfig& sim,
                              std::uint64_t seed)
-    : spec_(spec), sim_(sim), seed_(seed), state_(std::make_shared<State>(seed)) {}
+    : spec_(spec), sim_(sim), seed_(seed), state_(std::make_unique<State>(seed)) {}
+
+FaultInjector::~FaultInjector() = default;
 
 void FaultInjector::reset() {
-  state_ = std::make_shared<State>(seed_);
+  state_ = std::make_unique<State>(seed_);
 }
 
 sim::MoveDisturbance FaultInjector::disturb(const sim::StepRecord& at, sim::Action action) {

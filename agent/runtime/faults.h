@@ -59,6 +59,9 @@ std::string faultSpecText(const FaultSpec& spec);
 class FaultInjector : public MoveDisturber {
  public:
   FaultInjector(const FaultSpec& spec, const sim::SimulatorConfig& sim, std::uint64_t seed);
+  ~FaultInjector() override;
+  FaultInjector(const FaultInjector&) = delete;
+  FaultInjector& operator=(const FaultInjector&) = delete;
   void reset() override;
   sim::MoveDisturbance disturb(const sim::StepRecord& at, sim::Action action) override;
 
@@ -67,7 +70,7 @@ class FaultInjector : public MoveDisturber {
   FaultSpec spec_;
   sim::SimulatorConfig sim_;
   std::uint64_t seed_;
-  std::shared_ptr<State> state_;
+  std::unique_ptr<State> state_;
 };
 
 // Wraps a policy and hands it faulty inputs: dropped and stalled frames (the last frame it got

@@ -56,7 +56,8 @@ Verdict judge(const sim::Simulator& sim, const ShieldConfig& config, const sim::
   const double robust = index.segmentClearance(
       at.position, plan.position, radius + bound + turnDrift + 1, nullptr, nullptr, bound);
   const double endClear = index.clearance(plan.position) - bound;
-  const double lowest = std::min(at.position.z, plan.position.z) - faults.noise_pos_m;
+  // The noise grows along the move (t x offset): none at the start, all of it at the end.
+  const double lowest = std::min(at.position.z, plan.position.z - faults.noise_pos_m);
   if (robust < radius + kSlack || endClear < radius + turnDrift + kSlack ||
       lowest < radius + kSlack) {
     v.hazard = sim::Hazard::Drift;
@@ -110,8 +111,14 @@ ShieldDecision shieldMove(const sim::Simulator& sim, const ShieldConfig& config,
       break;
     }
   }
-  d.intervention = sim::ShieldIntervention{proposed, sim::toString(first.hazard),
-                                           std::max(0.0, first.min_clearance_m)};
+  // The least clearance along the refused move, exactly (it is at most the start's: only what is
+  // within that can be nearer), capped at 100 m for the file.
+  const sim::PlannedMove plan = sim::planMove(sim.config(), at.position, at.yaw_deg, proposed);
+  const double reach = std::min(100.0, sim.clearance(at.position)) + 1e-9;
+  const double least =
+      std::min(100.0, sim.clearanceIndex().segmentClearance(at.position, plan.position, reach));
+  d.intervention =
+      sim::ShieldIntervention{proposed, sim::toString(first.hazard), std::max(0.0, least)};
   return d;
 }
 

@@ -9,9 +9,11 @@
 //   ascend     -> turn to the freer side, the other turn
 //   descend    -> turn to the freer side, the other turn
 // The freer side is the one whose new heading has the larger clearance 6 m ahead (0 when the
-// sweep there is blocked); left on a tie. A safe move is never replaced, so oracle playback of
-// references that keep the margin sees no intervention. With declared actuation noise and wind
-// the margin of each move grows by the largest displacement that move can get
+// sweep there is blocked); left on a tie. Under declared wind a turn drifts and may be unsafe
+// too: the order then goes on with the moves not tried yet (ascend, forward_3, forward_6,
+// forward_9, descend) and ends with stop, which hits nothing. A safe move is never replaced, so
+// oracle playback of references that keep the margin sees no intervention. With declared actuation
+// noise and wind the margin of each move grows by the largest displacement that move can get
 // (FaultSpec::bound). Each intervention goes into the step record of the executed move
 // (StepRecord::intervention: proposed action, reason, least clearance along the refused move).
 #pragma once

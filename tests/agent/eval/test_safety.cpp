@@ -184,6 +184,8 @@ TEST_CASE("a budget exceeded is reported, and bad inputs write nothing", "[safet
       CHECK(std::string(e.what()).find(message) != std::string::npos);
     }
     CHECK_FALSE(fs::exists(dir / "bad"));
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      CHECK(e.path().filename().string().find(".partial") == std::string::npos);
   };
   SafetyConfig bad = smallCampaign("");
   bad.worlds = {dir / "missing.json"};
@@ -198,6 +200,18 @@ TEST_CASE("a budget exceeded is reported, and bad inputs write nothing", "[safet
   bad.worlds = {test::exampleWorld("village")};
   bad.families = {instructions::Family::Canyon};
   refuses(bad, "canyon: none of the worlds has a place for it");
+  // A report with dumps is replaced with force (its dumps are what a safety report holds).
+  {
+    SafetyConfig again = smallCampaign(dir / "dumped");
+    again.families = {instructions::Family::WallStart};
+    again.episodes = 2;
+    runSafety(again);
+    REQUIRE(fs::exists(dir / "dumped/dumps"));
+    again.force = true;
+    again.seed = 9;
+    runSafety(again);
+    CHECK(nlohmann::json::parse(slurp(dir / "dumped/summary.json"))["seed"] == 9);
+  }
   // An existing report is replaced only with force.
   const std::string before = slurp(dir / "gate/summary.json");
   refuses(smallCampaign(dir / "gate"), "--force");

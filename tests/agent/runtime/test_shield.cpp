@@ -65,6 +65,12 @@ TEST_CASE("the shield replaces a hazardous move by the first safe one in its ord
   CHECK(d.action == Action::Ascend);
   CHECK(d.intervention->reason == "clearance");
   CHECK(d.intervention->min_clearance_m == Approx(1).margin(1e-3));
+  // A refused descent (altitude) far from anything still says how far: the exact least
+  // clearance along it, not an infinity.
+  {
+    const ShieldDecision low = shieldMove(sim, config, at({-20, -20, 4}, 0), Action::Descend);
+    CHECK(low.intervention->min_clearance_m == Approx(sim.clearance({-20, -20, 1})).margin(1e-3));
+  }
   // 1.5 m from the wall, a climb past its top comes no closer than the UAV already is: allowed.
   d = shieldMove(sim, config, at({8.5, 9, 28.5}, 0), Action::Forward3);
   CHECK(d.action == Action::Ascend);
@@ -190,7 +196,8 @@ TEST_CASE("with noise and wind the widened shield keeps random flights clear", "
     const std::uint64_t seed = static_cast<std::uint64_t>(runs++);
     const std::vector<Action> script = randomScript(rng, 40);
     const sim::ResolvedEpisode run = startingAt({p, rng.uniform(-179, 180)});
-    FaultInjector i1(faults, city.sim().config(), seed), i2 = i1, i3 = i1;
+    FaultInjector i1(faults, city.sim().config(), seed), i2(faults, city.sim().config(), seed),
+        i3(faults, city.sim().config(), seed);
     ScriptPolicy plain(script);
     off += runEpisode(city, plain, run, {}, {}, &i1).reason == sim::EndReason::Collision;
     ShieldedPolicy n(std::make_unique<ScriptPolicy>(script), city.sim());
@@ -204,6 +211,22 @@ TEST_CASE("with noise and wind the widened shield keeps random flights clear", "
   CHECK(off > 20);
   CHECK(narrow < off);
   CHECK(wide == 0);
+}
+
+TEST_CASE("under noise a UAV on the ground still takes off", "[shield][faults]") {
+  sim::Simulator sim(wallWorld());
+  ShieldConfig noisy;
+  noisy.faults = parseFaultSpec("noise:pos=0.5");
+  // On the ground (centre 1 m up): the noise is none at the start of the climb, all at its end.
+  ShieldDecision d = shieldMove(sim, noisy, at({-30, -30, 1}, 0), Action::Ascend);
+  CHECK(d.action == Action::Ascend);
+  CHECK_FALSE(d.intervention);
+  // Level flight 1 m up could be pushed into the ground by 0.5 m of noise: refused, a climb
+  // instead.
+  d = shieldMove(sim, noisy, at({-30, -30, 1}, 0), Action::Forward3);
+  REQUIRE(d.intervention);
+  CHECK(d.intervention->reason == "drift");
+  CHECK(d.action == Action::Ascend);
 }
 
 TEST_CASE("fault specs parse, print canonically and refuse bad items", "[faults]") {
@@ -245,10 +268,15 @@ TEST_CASE("fault specs parse, print canonically and refuse bad items", "[faults]
         "--faults: 'rain:p=1': unknown fault 'rain' (valid: depth, drop, noise, stall, wind)");
   CHECK(message("drop:p=2") == "--faults: 'drop:p=2': p: expected 0 to 1, got 2");
   CHECK(message("drop:p=nan") == "--faults: 'drop:p=nan': p: expected a number, got 'nan'");
-  CHECK(message("noise") == "--faults: 'noise': expected noise:KEY=VALUE[,KEY=VALUE]");
+  CHECK(message("noise") == "--faults: 'noise': expected noise:KEY=VALUE[,KEY=VALUE], got no keys");
   CHECK(message("drop:p=0.1;drop:p=0.2") == "--faults: 'drop:p=0.2': fault 'drop' given twice");
   CHECK(message("stall:p=0.1,steps=2.5") ==
-        "--faults: 'stall:p=0.1,steps=2.5': steps: expected a whole number of at least 1");
+        "--faults: 'stall:p=0.1,steps=2.5': steps: expected a whole number of at least 1, got "
+        "2.5");
+  CHECK(message("noise:pos=1,pos=2") == "--faults: 'noise:pos=1,pos=2': pos given twice");
+  // The canonical text keeps every digit.
+  CHECK(faultSpecText(parseFaultSpec("drop:p=1e-7")) == "drop:p=0.0000001");
+  CHECK(parseFaultSpec(faultSpecText(parseFaultSpec("drop:p=0.123456789"))).drop_p == 0.123456789);
 }
 
 TEST_CASE("the fault injector is seeded and stays within its bound", "[faults]") {
@@ -276,6 +304,18 @@ TEST_CASE("the fault injector is seeded and stays within its bound", "[faults]")
   }
   CHECK(differs);
   CHECK(meanDx / 250 == Approx(0.5).margin(0.05));  // the constant wind, east
+  // Every action draws as many values: after equally many actions of any kind, two injectors of
+  // one seed give the same disturbance again (two runs of an episode stay paired).
+  FaultInjector p(spec, sc, 21), q(spec, sc, 21);
+  for (int k = 0; k < 30; ++k) {
+    p.disturb(r, static_cast<Action>(k % 8));
+    q.disturb(r, static_cast<Action>((k * 5 + 3) % 8));
+  }
+  const sim::MoveDisturbance pd = p.disturb(r, Action::Forward9),
+                             qd = q.disturb(r, Action::Forward9);
+  CHECK(pd.offset_m.x == qd.offset_m.x);
+  CHECK(pd.offset_m.y == qd.offset_m.y);
+  CHECK(pd.yaw_deg == qd.yaw_deg);
   a.reset();
   FaultInjector fresh(spec, sc, 7);
   CHECK(a.disturb(r, Action::Forward3).offset_m.y == fresh.disturb(r, Action::Forward3).offset_m.y);
