@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/simulator.h"
@@ -93,10 +95,12 @@ ShieldDecision shieldMove(const sim::Simulator& sim, const ShieldConfig& config,
     case Action::Forward3: order = {Action::Ascend}; break;
     default: break;
   }
+  // The turns, the freer side first; which side that is costs two sweeps, so it is decided only
+  // when the shorter moves have all failed.
+  const std::size_t turns = translates(proposed) ? order.size() : std::string::npos;
   if (translates(proposed)) {
-    const bool right = freedom(sim, at, Action::TurnRight) > freedom(sim, at, Action::TurnLeft);
-    order.push_back(right ? Action::TurnRight : Action::TurnLeft);
-    order.push_back(right ? Action::TurnLeft : Action::TurnRight);
+    order.push_back(Action::TurnLeft);
+    order.push_back(Action::TurnRight);
   }
   // Only with wind can a turn be unsafe (its drift): then a move away, the least first, and in
   // the end a stop, which ends the episode but hits nothing.
@@ -105,9 +109,11 @@ ShieldDecision shieldMove(const sim::Simulator& sim, const ShieldConfig& config,
     if (std::find(order.begin(), order.end(), a) == order.end() && a != proposed)
       order.push_back(a);
   }
-  for (Action a : order) {
-    if (judge(sim, config, at, a).hazard == sim::Hazard::None) {
-      d.action = a;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i == turns && freedom(sim, at, Action::TurnRight) > freedom(sim, at, Action::TurnLeft))
+      std::swap(order[i], order[i + 1]);
+    if (judge(sim, config, at, order[i]).hazard == sim::Hazard::None) {
+      d.action = order[i];
       break;
     }
   }
