@@ -45,6 +45,25 @@ find_package(Eigen3 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+# MPI (OpenMPI from Debian: libopenmpi-dev, openmpi-bin) for `mpirun -n R fsdvln ...`: sharded
+# eval, safety and dataset build, data-parallel training. AUTO: on when found.
+set(FSDVLN_MPI AUTO CACHE STRING "Build with MPI: AUTO (when found), ON (required), OFF")
+set_property(CACHE FSDVLN_MPI PROPERTY STRINGS AUTO ON OFF)
+set(FSDVLN_HAVE_MPI OFF)
+# The C API from C++ (the languages here are CXX only); not the deprecated C++ bindings.
+set(MPI_CXX_SKIP_MPICXX ON)
+if(FSDVLN_MPI STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(FSDVLN_HAVE_MPI ON)
+elseif(FSDVLN_MPI STREQUAL "AUTO")
+  find_package(MPI QUIET COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(FSDVLN_HAVE_MPI ON)
+  endif()
+elseif(NOT FSDVLN_MPI STREQUAL "OFF")
+  message(FATAL_ERROR "FSDVLN_MPI: expected AUTO, ON or OFF, got '${FSDVLN_MPI}'")
+endif()
+message(STATUS "fsdvln: MPI ${FSDVLN_HAVE_MPI} (FSDVLN_MPI=${FSDVLN_MPI})")
 
 include(cmake/modules.cmake)
 

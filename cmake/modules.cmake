@@ -31,7 +31,9 @@ endfunction()
 # One Catch2 executable per module. `--warn NoTests` makes a CTest entry fail when its name does
 # not select the Catch test it stands for (a name with `;` or a leading `-` would otherwise pass
 # silently without running anything). Tests tagged [gl] get the CTest label `gl` so that they can
-# be run alone (ctest -L gl) or skipped (ctest -LE gl); both sets run in CI.
+# be run alone (ctest -L gl) or skipped (ctest -LE gl); both sets run in CI. Tests tagged [mpi]
+# run the command under mpirun: label `mpi`, listed only in a build with MPI (FSDVLN_HAVE_MPI);
+# FSDVLN_MPIEXEC names the launcher for them.
 function(fsd_add_module_tests)
   cmake_parse_arguments(T "NEEDS_BINARY" "NAME;DIR;EXCLUDE" "LIBS" ${ARGN})
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS "${T_DIR}/*.cpp")
@@ -46,23 +48,34 @@ function(fsd_add_module_tests)
   target_link_libraries(${_exe} PRIVATE fsd_catch_main ${T_LIBS})
   target_compile_definitions(${_exe} PRIVATE
     FSDVLN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    FSDVLN_BINARY="$<TARGET_FILE:fsdvln>")
+    FSDVLN_BINARY="$<TARGET_FILE:fsdvln>"
+    FSDVLN_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   if(T_NEEDS_BINARY)
     add_dependencies(${_exe} fsdvln)
   endif()
   # ~[.]: hidden tests ([.measure] ...) are run by hand, never by CTest (a spec lists them).
-  catch_discover_tests(${_exe} TEST_SPEC "~[gl]~[.]" TEST_PREFIX "${T_NAME}: "
+  catch_discover_tests(${_exe} TEST_SPEC "~[gl]~[.]~[mpi]" TEST_PREFIX "${T_NAME}: "
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests)
-  # Only executables with GL tests get the second listing (an empty one only warns).
+  # Only executables with GL (MPI) tests get the second (third) listing (an empty one warns).
   set(_has_gl FALSE)
+  set(_has_mpi FALSE)
   foreach(_src ${_srcs})
     file(STRINGS "${_src}" _gl_lines REGEX "\\[gl\\]")
     if(_gl_lines)
       set(_has_gl TRUE)
     endif()
+    file(STRINGS "${_src}" _mpi_lines REGEX "\\[mpi\\]")
+    if(_mpi_lines)
+      set(_has_mpi TRUE)
+    endif()
   endforeach()
+  if(_has_mpi AND FSDVLN_HAVE_MPI)
+    catch_discover_tests(${_exe} TEST_SPEC "[mpi]" TEST_PREFIX "${T_NAME}: "
+      WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests
+      PROPERTIES LABELS mpi)
+  endif()
   if(_has_gl)
-    catch_discover_tests(${_exe} TEST_SPEC "[gl]" TEST_PREFIX "${T_NAME}: "
+    catch_discover_tests(${_exe} TEST_SPEC "[gl]~[mpi]" TEST_PREFIX "${T_NAME}: "
       WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} EXTRA_ARGS --warn NoTests PROPERTIES LABELS gl)
   endif()
 endfunction()

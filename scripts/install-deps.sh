@@ -8,6 +8,7 @@ PACKAGES=(
   ca-certificates g++ make cmake pkg-config git
   libbullet-dev liboctomap-dev libosmesa6-dev libopencv-dev
   libeigen3-dev nlohmann-json3-dev catch2 libcli11-dev clang-format
+  libopenmpi-dev openmpi-bin
 )
 if [ "${1:-}" = "--if-missing" ]; then
   missing=0

@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "core/cluster.h"
+
 namespace fsd::tools {
 
 ProgressBar::ProgressBar(std::string what, std::string unit)
@@ -9,6 +11,8 @@ ProgressBar::ProgressBar(std::string what, std::string unit)
 
 void ProgressBar::update(long long done, long long total, long long skipped,
                          const std::string& note) {
+  // Under mpirun, rank 0 draws the job's bar.
+  if (!cluster::isRoot()) return;
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   const double rate = s > 0 ? static_cast<double>(done - skipped) / s : 0;
   const double frac = total > 0 ? static_cast<double>(done) / static_cast<double>(total) : 1;

@@ -38,6 +38,23 @@ inline CommandResult runFsdvln(const std::string& args, const std::string& input
   return r;
 }
 
+// The same under `mpirun -n RANKS` (tests tagged [mpi]): as root (CI), and more ranks than
+// cores (a 2-core machine runs 3).
+inline CommandResult runFsdvlnMpi(int ranks, const std::string& args, int timeout_s = 600) {
+  const TempDir dir("e2e-mpi");
+  const std::string out = dir / "out", err = dir / "err";
+  const std::string cmd = "timeout " + std::to_string(timeout_s) +
+                          " '" FSDVLN_MPIEXEC "' --allow-run-as-root --oversubscribe -n " +
+                          std::to_string(ranks) + " '" + binaryPath() + "' " + args +
+                          " </dev/null >'" + out + "' 2>'" + err + "'";
+  const int status = std::system(cmd.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
 inline int countLines(const std::string& s) {
   int n = 0;
   for (char c : s) n += c == '\n';
