@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <stdexcept>
 #include <utility>
 
 #ifdef FSDVLN_HAVE_MPI
@@ -307,6 +308,68 @@ void agree(std::exception_ptr error, long long order) {
     return;
   }
   agree(error ? std::optional<Failure>(failureOf(error, order)) : std::nullopt);
+}
+
+std::vector<std::string> clusterEpisodes(
+    const std::vector<long long>& jobs, const ParallelOptions& options,
+    const std::function<std::string(int, long long)>& run,
+    const std::function<std::string(long long)>& name,
+    const std::function<int(std::size_t)>& owner) {
+  std::vector<std::size_t> mine;
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const int r = owner ? owner(k) : static_cast<int>(k % static_cast<std::size_t>(gSize));
+    if (r < 0 || r >= gSize) throw std::logic_error("clusterEpisodes: an owner outside the ranks");
+    if (r == gRank) mine.push_back(k);
+  }
+  std::vector<std::string> results(mine.size());
+  if (gSize == 1) {
+    parallelEpisodes(static_cast<long long>(mine.size()), options, [&](int worker, long long j) {
+      results[std::size_t(j)] = run(worker, jobs[mine[std::size_t(j)]]);
+    });
+    return results;
+  }
+  std::optional<Failure> failure;
+  try {
+    parallelEpisodes(static_cast<long long>(mine.size()), options, [&](int worker, long long j) {
+      const long long index = jobs[mine[std::size_t(j)]];
+      try {
+        results[std::size_t(j)] = run(worker, index);
+      } catch (...) {
+        Failure f = failureOf(std::current_exception(), index);
+        const std::string who = name ? name(index) : "job " + std::to_string(index);
+        if (!who.empty()) f.message = who + ": " + f.message;
+        throw Error(std::to_string(index) + " " + f.message);
+      }
+    });
+  } catch (const Error& e) {
+    // The pool rethrew the lowest failing job of this rank, its index in front.
+    const std::string text = e.what();
+    const std::size_t space = text.find(' ');
+    failure = Failure{std::stoll(text.substr(0, space)), text.substr(space + 1)};
+  }
+  agree(failure);
+  // Results travel as length-prefixed records, the rank's jobs in their order.
+  std::string packed;
+  for (const std::string& r : results) {
+    const std::uint64_t n = r.size();
+    packed.append(reinterpret_cast<const char*>(&n), sizeof n);
+    packed += r;
+  }
+  const std::vector<std::string> all = gather(packed);
+  if (gRank != 0) return {};
+  std::vector<std::string> out(jobs.size());
+  std::vector<std::size_t> at(static_cast<std::size_t>(gSize), 0);
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    const int r = owner ? owner(k) : static_cast<int>(k % static_cast<std::size_t>(gSize));
+    const std::string& p = all[static_cast<std::size_t>(r)];
+    std::size_t& pos = at[static_cast<std::size_t>(r)];
+    std::uint64_t n = 0;
+    std::memcpy(&n, p.data() + pos, sizeof n);
+    pos += sizeof n;
+    out[k] = p.substr(pos, n);
+    pos += n;
+  }
+  return out;
 }
 
 std::vector<long long> shareOf(long long count, int rank, int ranks) {

@@ -10,11 +10,13 @@
 
 #include <cstddef>
 #include <exception>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace fsd::cluster {
 
@@ -106,6 +108,19 @@ unsigned long long bytesReduced();
 // The indices of [0, count) that `rank` of `ranks` takes: i with i % ranks == rank (every rank
 // the same share to one episode, and neighbouring episodes, often of one world, spread out).
 std::vector<long long> shareOf(long long count, int rank, int ranks);
+
+// The episode pool across the ranks: job k of `jobs` (an index of the caller's) runs on rank
+// owner(k) (default k % size()), there on the pool of `options` (its threads), and run(worker,
+// index) returns the job's result as bytes. Rank 0 gets every result, aligned with `jobs`; the
+// other ranks get {}. `options.progress` sees this rank's share (done, total of its share).
+// A failure: the job of the lowest index that failed on any rank is reported on every rank
+// (agree(): "rank R of N: " + name(index) + ": " + its message; `name` may be empty, then
+// "job INDEX"); not distributed, the pool's own exception comes through unchanged.
+std::vector<std::string> clusterEpisodes(
+    const std::vector<long long>& jobs, const ParallelOptions& options,
+    const std::function<std::string(int worker, long long index)>& run,
+    const std::function<std::string(long long index)>& name = {},
+    const std::function<int(std::size_t job)>& owner = {});
 
 // `--shard i/n` (array jobs without MPI): parsed with a one-line error naming the flag.
 struct Shard {
