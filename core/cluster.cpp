@@ -210,7 +210,8 @@ PendingSum::~PendingSum() {
   }
 }
 
-PendingSum::PendingSum(PendingSum&& other) noexcept : request_(std::exchange(other.request_, nullptr)) {}
+PendingSum::PendingSum(PendingSum&& other) noexcept
+    : request_(std::exchange(other.request_, nullptr)) {}
 
 PendingSum& PendingSum::operator=(PendingSum&& other) noexcept {
   if (this != &other) {
@@ -310,11 +311,11 @@ void agree(std::exception_ptr error, long long order) {
   agree(error ? std::optional<Failure>(failureOf(error, order)) : std::nullopt);
 }
 
-std::vector<std::string> clusterEpisodes(
-    const std::vector<long long>& jobs, const ParallelOptions& options,
-    const std::function<std::string(int, long long)>& run,
-    const std::function<std::string(long long)>& name,
-    const std::function<int(std::size_t)>& owner) {
+std::vector<std::string> clusterEpisodes(const std::vector<long long>& jobs,
+                                         const ParallelOptions& options,
+                                         const std::function<std::string(int, long long)>& run,
+                                         const std::function<std::string(long long)>& name,
+                                         const std::function<int(std::size_t)>& owner) {
   std::vector<std::size_t> mine;
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     const int r = owner ? owner(k) : static_cast<int>(k % static_cast<std::size_t>(gSize));

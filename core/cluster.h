@@ -41,8 +41,8 @@ Launch launchedWithoutMpi();
 // Ends every rank of the job at once (MPI_Abort) with `code`; with one process, std::exit.
 [[noreturn]] void abortAll(int code);
 
-int rank();       // 0 when not distributed
-int size();       // 1 when not distributed
+int rank();          // 0 when not distributed
+int size();          // 1 when not distributed
 bool distributed();  // size() > 1
 inline bool isRoot() {
   return rank() == 0;

@@ -1,8 +1,7 @@
-#include "core/cluster.h"
-
 #include <catch2/catch.hpp>
 #include <stdexcept>
 
+#include "core/cluster.h"
 #include "error_of.h"
 
 using namespace fsd;
@@ -27,8 +26,9 @@ TEST_CASE("cluster: agree without a failure returns; with one, one process keeps
   REQUIRE_NOTHROW(cluster::agree(std::optional<cluster::Failure>{}));
   REQUIRE_NOTHROW(cluster::agree(std::exception_ptr{}));
   REQUIRE_THROWS_AS(cluster::agree(cluster::Failure{3, "episode 3: bad"}), cluster::AgreedError);
-  REQUIRE(errorOf([] { cluster::agree(cluster::Failure{3, "episode 3: bad"}); }) ==
-          "episode 3: bad");
+  REQUIRE(errorOf([] {
+            cluster::agree(cluster::Failure{3, "episode 3: bad"});
+          }) == "episode 3: bad");
   // Its type kept: an internal error stays one (exit code 3, not 1).
   const auto ptr = std::make_exception_ptr(std::logic_error("oops"));
   REQUIRE_THROWS_AS(cluster::agree(ptr, 0), std::logic_error);
@@ -55,7 +55,8 @@ TEST_CASE("cluster: --shard I/N, counted from 0, with one-line errors") {
   REQUIRE(cluster::parseShard("2/4").index == 2);
   REQUIRE(cluster::parseShard("2/4").count == 4);
   REQUIRE(cluster::shardText(cluster::parseShard("3/8")) == "3/8");
-  for (const char* bad : {"", "1", "4/4", "-1/3", "1/0", "a/b", "1/2/3", "1 /2", "9999999/99999999"}) {
+  for (const char* bad :
+       {"", "1", "4/4", "-1/3", "1/0", "a/b", "1/2/3", "1 /2", "9999999/99999999"}) {
     INFO(bad);
     REQUIRE(errorOf([&] { cluster::parseShard(bad); }).rfind("--shard: expected I/N", 0) == 0);
   }
