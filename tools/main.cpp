@@ -154,7 +154,9 @@ int main(int argc, char** argv) {
   }
   CLI::App app{"fsdvln: an aerial vision-language-navigation simulator and fast-slow agent"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "fsdvln " FSDVLN_VERSION);
+  app.set_version_flag("--version",
+                       std::string("fsdvln " FSDVLN_VERSION) +
+                           (fsd::cluster::builtIn() ? " (with MPI)" : " (without MPI)"));
 
   auto entries = registry();
   std::stable_sort(entries.begin(), entries.end(), [](const Registered& a, const Registered& b) {
