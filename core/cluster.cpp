@@ -315,7 +315,8 @@ std::vector<std::string> clusterEpisodes(const std::vector<long long>& jobs,
                                          const ParallelOptions& options,
                                          const std::function<std::string(int, long long)>& run,
                                          const std::function<std::string(long long)>& name,
-                                         const std::function<int(std::size_t)>& owner) {
+                                         const std::function<int(std::size_t)>& owner,
+                                         WorkerPool* pool) {
   std::vector<std::size_t> mine;
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     const int r = owner ? owner(k) : static_cast<int>(k % static_cast<std::size_t>(gSize));
@@ -323,15 +324,22 @@ std::vector<std::string> clusterEpisodes(const std::vector<long long>& jobs,
     if (r == gRank) mine.push_back(k);
   }
   std::vector<std::string> results(mine.size());
+  auto pooled = [&](const std::function<void(int, long long)>& fn) {
+    if (pool) {
+      pool->run(static_cast<long long>(mine.size()), options, fn);
+    } else {
+      parallelEpisodes(static_cast<long long>(mine.size()), options, fn);
+    }
+  };
   if (gSize == 1) {
-    parallelEpisodes(static_cast<long long>(mine.size()), options, [&](int worker, long long j) {
+    pooled([&](int worker, long long j) {
       results[std::size_t(j)] = run(worker, jobs[mine[std::size_t(j)]]);
     });
     return results;
   }
   std::optional<Failure> failure;
   try {
-    parallelEpisodes(static_cast<long long>(mine.size()), options, [&](int worker, long long j) {
+    pooled([&](int worker, long long j) {
       const long long index = jobs[mine[std::size_t(j)]];
       try {
         results[std::size_t(j)] = run(worker, index);

@@ -115,12 +115,13 @@ std::vector<long long> shareOf(long long count, int rank, int ranks);
 // other ranks get {}. `options.progress` sees this rank's share (done, total of its share).
 // A failure: the job of the lowest index that failed on any rank is reported on every rank
 // (agree(): "rank R of N: " + name(index) + ": " + its message; `name` may be empty, then
-// "job INDEX"); not distributed, the pool's own exception comes through unchanged.
+// "job INDEX"); not distributed, the pool's own exception comes through unchanged. With `pool`
+// the jobs run on its threads (kept across calls: rounds), else on a pool made for this call.
 std::vector<std::string> clusterEpisodes(
     const std::vector<long long>& jobs, const ParallelOptions& options,
     const std::function<std::string(int worker, long long index)>& run,
     const std::function<std::string(long long index)>& name = {},
-    const std::function<int(std::size_t job)>& owner = {});
+    const std::function<int(std::size_t job)>& owner = {}, WorkerPool* pool = nullptr);
 
 // `--shard i/n` (array jobs without MPI): parsed with a one-line error naming the flag.
 struct Shard {

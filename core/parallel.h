@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 
 namespace fsd {
 
@@ -24,5 +25,29 @@ struct ParallelOptions {
 // handed out, so the error reported is the same whatever the thread count or timing.
 void parallelEpisodes(long long count, const ParallelOptions& options,
                       const std::function<void(int worker, long long index)>& run);
+
+// The same pool kept for several runs (the rounds of a distributed evaluation): its threads
+// live from construction to finish(), so per-thread state (a GL context) stays on the thread
+// that made it across runs. Worker w is the same thread in every run. Not copyable.
+class WorkerPool {
+ public:
+  // `threads` (at least one) workers; worker_done(w) runs on each of them at finish().
+  explicit WorkerPool(int threads, std::function<void(int worker)> worker_done = {});
+  ~WorkerPool();  // finish(), its error dropped
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+  int threads() const;
+  // One run, as parallelEpisodes (options.threads and options.worker_done are the pool's, not
+  // read here): blocks until every index ran, or rethrows the lowest failing index's error.
+  void run(long long count, const ParallelOptions& options,
+           const std::function<void(int worker, long long index)>& fn);
+  // Ends the workers (worker_done on each) and joins them; rethrows a worker_done error. Only
+  // the first call does anything.
+  void finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 }  // namespace fsd

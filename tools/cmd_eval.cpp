@@ -1,5 +1,7 @@
 // `fsdvln eval`: a policy flown over an episode file into an evaluation folder (episodes.jsonl,
-// summary.json, summary.md, timing.jsonl); resumable. The work is agent/eval's.
+// summary.json, summary.md, timing.jsonl); resumable; across the ranks of mpirun, or one shard
+// of the episodes (--shard I/N) for `fsdvln eval merge` (tools/cmd_eval_merge.cpp, a
+// subcommand of this one). The work is agent/eval's.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdint>
@@ -7,6 +9,7 @@
 
 #include "agent/eval/evaluation.h"
 #include "agent/runtime/policy.h"
+#include "core/cluster.h"
 #include "core/text.h"
 #include "tools/command.h"
 #include "tools/dual_flags.h"
@@ -20,6 +23,7 @@ void setupEval(CLI::App& parent) {
     fsd::agent::eval::EvalConfig config;
     std::string metrics = "textbook";
     std::optional<long long> limit;
+    std::string shard;
     bool quiet = false;
     fsd::tools::DualFlags dual;
   };
@@ -28,13 +32,16 @@ void setupEval(CLI::App& parent) {
   CLI::App* cmd = parent.add_subcommand(
       "eval",
       "Fly a policy over an episode file, episodes in parallel and resumable: episodes.jsonl, "
-      "summary.json (fsdvln.eval/1), summary.md, timing.jsonl");
+      "summary.json (fsdvln.eval/1), summary.md, timing.jsonl; under mpirun -n R across the "
+      "ranks; `eval merge` puts the folders of --shard I/N together");
+  // `eval merge DIR... --out OUT` or no subcommand at all (the evaluation itself). The flags
+  // the evaluation requires are checked in the callback, so that merge goes without them.
+  cmd->require_subcommand(0, 1);
   cmd->add_option("--data", c.data,
-                  "episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl")
-      ->required();
-  cmd->add_option("--policy", c.policy,
-                  "a registered policy: fsd, oracle, blind, random, seq2seq, cma, reactive, ...")
-      ->required();
+                  "(required) episode file (fsdvln.episode/1 lines), e.g. DIR/val_seen.jsonl");
+  cmd->add_option(
+      "--policy", c.policy,
+      "(required) a registered policy: fsd, oracle, blind, random, seq2seq, cma, reactive, ...");
   cmd->add_option("--model", c.model,
                   "the policy's model file (fsd, blind and the baselines need one)");
   cmd->add_option("--threads", c.threads, "worker threads (the result does not depend on it)")
@@ -53,8 +60,8 @@ void setupEval(CLI::App& parent) {
                   "metrics convention: textbook, aerialvln, openfly, citynav, traveluav")
       ->capture_default_str();
   cmd->add_option("--out", c.out,
-                  "the evaluation folder (refused if it holds a finished one, see --force)")
-      ->required();
+                  "(required) the evaluation folder (refused if it holds a finished one, see "
+                  "--force)");
   cmd->add_flag("--force", c.force,
                 "replace an earlier evaluation in --out, and start an unfinished one over");
   cmd->add_flag("--quiet", args->quiet, "no progress bar");
@@ -62,9 +69,29 @@ void setupEval(CLI::App& parent) {
                   "also the run dumps (frames, depth, trajectory, map, montage) of the first N "
                   "episodes, in OUT/dumps/NNNNN/")
       ->check(fsd::tools::integerFrom(0, 100000000));
+  cmd->add_option("--shard", args->shard,
+                  "I/N: only the episodes i with i % N == I (0 <= I < N), into a shard folder for "
+                  "`fsdvln eval merge` (array jobs without MPI; not under mpirun)");
   fsd::tools::addDualFlags(cmd, args->dual, "lockstep");
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    if (cmd->got_subcommand("merge")) return;  // merge's own callback did the work
+    for (const char* flag : {"--data", "--policy", "--out"}) {
+      if (cmd->get_option(flag)->count() == 0) throw CLI::RequiredError(flag);
+    }
     fsd::agent::eval::EvalConfig config = args->config;
+    if (cmd->get_option("--shard")->count() > 0) {
+      try {
+        config.shard = fsd::cluster::parseShard(args->shard);
+      } catch (const fsd::Error& e) {
+        throw fsd::tools::FlagError(e.what());
+      }
+      if (fsd::cluster::distributed()) {
+        throw fsd::tools::FlagError(
+            "--shard: a shard runs as one process, and under mpirun the " +
+            std::to_string(fsd::cluster::size()) +
+            " ranks split the episodes already: use --shard or mpirun, not both");
+      }
+    }
     config.dual = fsd::tools::dualConfig(args->dual);
     config.limit = args->limit;
     config.convention = fsd::tools::asFlagError(

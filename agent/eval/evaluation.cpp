@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "agent/eval/blank_frames.h"
+#include "agent/eval/detail/eval_files.h"
 #include "agent/model/fsd_model.h"
 #include "agent/runtime/episode_runner.h"
 #include "agent/runtime/policy.h"
@@ -39,44 +40,8 @@ using json::Json;
 
 namespace {
 
-// What one finished episode leaves: its episodes.jsonl object and its timing.jsonl object, as
-// the journal stores them, and what the summary counts, read back from the first so that a
-// resumed run and an uninterrupted one aggregate the same (rounded) numbers.
-struct Result {
-  Json line;
-  Json timing;
-  sim::EpisodeMetrics metrics;
-  sim::EndReason reason = sim::EndReason::None;
-};
-
-Result resultFrom(const std::string& source, Json line, Json timing) {
-  Result r;
-  json::ObjectReader reader(source, line, "/episode");
-  r.metrics = sim::metricsFromJson(source, reader.require("metrics", "an object"),
-                                   reader.pointerOf("metrics"));
-  const Json& reason = reader.require("reason", "an end reason or null");
-  if (!reason.is_null()) {
-    const auto word =
-        reason.is_string() ? sim::parseEndReason(reason.get<std::string>()) : std::nullopt;
-    if (!word) reader.failAt("reason", "stop, collision, step_limit, out_of_bounds or null");
-    r.reason = *word;
-  }
-  r.line = std::move(line);
-  r.timing = std::move(timing);
-  return r;
-}
-
-fs::path absoluteFolder(const std::string& path) {
-  fs::path p = fs::absolute(path).lexically_normal();
-  if (p.filename().empty()) p = p.parent_path();
-  return p;
-}
-
-// A path as a file in `folder` names it (DESIGN.md: paths inside a file are relative to it).
-std::string relativeTo(const fs::path& folder, const std::string& path) {
-  const fs::path rel = fs::absolute(path).lexically_normal().lexically_relative(folder);
-  return rel.empty() ? fs::absolute(path).lexically_normal().string() : rel.generic_string();
-}
+using detail::absoluteFolder;
+using detail::Result;
 
 std::string errnoText() {
   return std::strerror(errno);
@@ -88,8 +53,10 @@ std::string errnoText() {
 // Locked while a run holds it, so that two runs never append to one journal.
 class Journal {
  public:
-  Journal(std::string path, const std::string& out, const Json& header, bool force, long long count)
-      : path_(std::move(path)) {
+  // `member(index)`: whether the run flies that episode (all of them, or a shard's).
+  Journal(std::string path, const std::string& out, const Json& header, bool force, long long count,
+          std::function<bool(long long)> member)
+      : path_(std::move(path)), member_(std::move(member)) {
     fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
     if (fd_ < 0) throw Error(path_ + ": cannot write: " + errnoText());
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -170,10 +137,11 @@ class Journal {
       json::ObjectReader r(source, entry, "");
       const long long index = r.integer("index", 0, count - 1);
       if (finished_.count(index)) r.failAt("index", "each episode once");
+      if (!member_(index)) r.failAt("index", "an episode of this run's shard");
       const Json& episode = r.require("episode", "an object");
       const Json& timing = r.require("timing", "an object");
       if (!timing.is_object()) r.failAt("timing", "an object");
-      finished_.emplace(index, resultFrom(source, episode, timing));
+      finished_.emplace(index, detail::resultFrom(source, episode, timing));
     }
     if (complete < text.size() && ::ftruncate(fd_, static_cast<off_t>(complete)) != 0) {
       throw Error(path_ + ": cannot write: " + errnoText());
@@ -182,35 +150,18 @@ class Journal {
 
   static Json parseLine(const std::string& content, const std::string& label, int line) {
     try {
-      return json::parse(content, label);
+      return detail::parseJsonLine(content, label, line);
     } catch (const Error& err) {
-      // parse() counts lines within the one line it saw; name the file's line instead.
-      std::string msg = err.what();
-      const std::string prefix = label + ":1:";
-      if (msg.rfind(prefix, 0) == 0) {
-        msg = label + ":" + std::to_string(line) + ":" + msg.substr(prefix.size());
-      }
-      throw Error(msg + " (use --force to start over)");
+      throw Error(std::string(err.what()) + " (use --force to start over)");
     }
   }
 
   std::string path_;
+  std::function<bool(long long)> member_;
   int fd_ = -1;
   std::map<long long, Result> finished_;
   bool appended_ = false;
 };
-
-std::string percent(double rate) {
-  return fixed(100 * rate) + " %";
-}
-std::string optionalFixed(const std::optional<double>& v, int decimals) {
-  return v ? fixed(*v, decimals) : std::string("n/a");
-}
-
-// The words end reasons are counted under, in the summary's order.
-const char* reasonKey(sim::EndReason r) {
-  return r == sim::EndReason::None ? "policy_silent" : sim::toString(r);
-}
 
 }  // namespace
 
@@ -223,6 +174,20 @@ const FolderKind& evaluationKind() {
     // --dumps: a run dump per dumped episode, whatever a run dump holds.
     k.contents.push_back("dumps/*/trajectory.json");
     for (const std::string& c : runDumpKind().contents) k.contents.push_back("dumps/*/" + c);
+    return k;
+  }();
+  return kind;
+}
+
+const FolderKind& evaluationShardKind() {
+  static const FolderKind kind = [] {
+    FolderKind k{"a shard of an evaluation",
+                 "summary.json",
+                 kShardSchema,
+                 {"episodes.jsonl", "timing.jsonl"}};
+    for (const std::string& c : evaluationKind().contents) {
+      if (c.rfind("dumps/", 0) == 0) k.contents.push_back(c);
+    }
     return k;
   }();
   return kind;
@@ -246,8 +211,41 @@ std::string journalPath(const std::string& out) {
       .string();
 }
 
-EvalReport evaluate(const EvalConfig& config,
-                    const std::function<void(const EvalProgress&)>& progress) {
+namespace {
+
+// Everything a run needs that the checks produce, the same on every rank.
+struct Plan {
+  std::vector<sim::Episode> episodes;
+  long long count = 0;             // after --limit
+  std::vector<long long> indices;  // the ones this run flies: all, or a shard's
+  PolicyOptions base;              // the model, loaded once, shared by every episode's policy
+  bool oracle = false;
+  bool dual = false;  // through the dual-system runtime (fsd, blind)
+  DualSystemConfig dualConfig;
+  std::map<std::string, worlds::World> worldFiles;
+  detail::Provenance provenance;
+  Json header;  // the journal's
+
+  PolicyOptions optionsFor(long long index, std::uint64_t seed) const {
+    PolicyOptions o = base;
+    o.seed = mixSeed(seed, static_cast<std::uint64_t>(index));
+    // The oracle is the one policy handed the reference (its job is to replay it).
+    if (oracle) {
+      const sim::Episode& e = episodes[static_cast<std::size_t>(index)];
+      o.reference_actions = e.reference_actions;
+      o.episode_id = e.episode_id;
+    }
+    return o;
+  }
+  // How errors name an episode: "episode 4 (val_seen_000004)".
+  std::string nameOf(long long index) const {
+    return "episode " + std::to_string(index) + " (" +
+           printable(episodes[static_cast<std::size_t>(index)].episode_id, 100) + ")";
+  }
+};
+
+// The checks, before anything is written; throws their one-line error.
+Plan makePlan(const EvalConfig& config) {
   if (config.threads < 1) {
     throw Error("threads: expected at least 1, got " + std::to_string(config.threads));
   }
@@ -257,39 +255,46 @@ EvalReport evaluate(const EvalConfig& config,
   if (config.limit && *config.limit < 1) {
     throw Error("limit: expected at least 1 episode, got " + std::to_string(*config.limit));
   }
-  const std::vector<sim::Episode> episodes = sim::loadEpisodes(config.data);
+  if (config.shard) {
+    if (config.shard->count < 1 || config.shard->index < 0 ||
+        config.shard->index >= config.shard->count) {
+      throw Error("shard: expected I/N with 0 <= I < N, got " + cluster::shardText(*config.shard));
+    }
+    if (cluster::distributed()) {
+      throw Error("shard: a shard runs as one process; under mpirun the " +
+                  std::to_string(cluster::size()) +
+                  " ranks split the episodes already (use --shard or mpirun, not both)");
+    }
+  }
+  Plan plan;
+  plan.episodes = sim::loadEpisodes(config.data);
+  const auto& episodes = plan.episodes;
   if (episodes.empty()) throw Error(config.data + ": expected at least one episode, got none");
-  const long long count =
-      std::min<long long>(config.limit.value_or(static_cast<long long>(episodes.size())),
-                          static_cast<long long>(episodes.size()));
+  plan.count = std::min<long long>(config.limit.value_or(static_cast<long long>(episodes.size())),
+                                   static_cast<long long>(episodes.size()));
+  const long long count = plan.count;
+  if (config.shard) {
+    plan.indices = detail::shardIndices(count, *config.shard);
+  } else {
+    for (long long i = 0; i < count; ++i) plan.indices.push_back(i);
+  }
 
   // The policy's inputs, checked once here so that a bad one fails before anything is written:
   // the model (loaded once, shared by every episode's policy) and the data set's vocabulary.
-  PolicyOptions base;
-  base.model_path = config.model;
-  base.sample_steps = config.sample_steps;
-  preparePolicy(config.policy, base);
+  plan.base.model_path = config.model;
+  plan.base.sample_steps = config.sample_steps;
+  preparePolicy(config.policy, plan.base);
   const std::string vocab = (fs::path(config.data).parent_path() / "vocab.json").string();
-  if (fs::exists(vocab)) base.dataset_vocab_path = vocab;
-  const bool oracle = config.policy == "oracle";
-  // The oracle is the one policy handed the reference (its job is to replay it).
-  auto optionsFor = [&](long long index) {
-    PolicyOptions o = base;
-    o.seed = mixSeed(config.seed, static_cast<std::uint64_t>(index));
-    const sim::Episode& e = episodes[static_cast<std::size_t>(index)];
-    if (oracle) {
-      o.reference_actions = e.reference_actions;
-      o.episode_id = e.episode_id;
-    }
-    return o;
-  };
-  makePolicy(config.policy, optionsFor(0));
+  if (fs::exists(vocab)) plan.base.dataset_vocab_path = vocab;
+  plan.oracle = config.policy == "oracle";
+  makePolicy(config.policy, plan.optionsFor(0, config.seed));
   // fsd flies through the dual-system runtime (lockstep unless told otherwise).
   // blind is fsd with every frame blanked, through the same runtime.
   const bool blind = config.policy == "blind";
-  const bool dual = config.policy == "fsd" || blind;
-  DualSystemConfig dualConfig = config.dual.value_or(DualSystemConfig{});
-  if (!dual && config.dual && config.dual->mode != DualMode::Lockstep)
+  plan.dual = config.policy == "fsd" || blind;
+  DualSystemConfig& dualConfig = plan.dualConfig;
+  dualConfig = config.dual.value_or(DualSystemConfig{});
+  if (!plan.dual && config.dual && config.dual->mode != DualMode::Lockstep)
     throw Error("mode: " + std::string(toString(config.dual->mode)) +
                 " is the dual-system runtime's, for policy fsd; policy '" + config.policy +
                 "' flies synchronously");
@@ -299,30 +304,26 @@ EvalReport evaluate(const EvalConfig& config,
 
   // Every world once, read here so that a missing one fails before any work; each worker
   // copies the ones it meets into environments of its own.
-  std::map<std::string, worlds::World> worldFiles;
   for (long long i = 0; i < count; ++i) {
     const std::string& path = episodes[static_cast<std::size_t>(i)].world_path;
-    if (!worldFiles.count(path)) worldFiles.emplace(path, worlds::loadWorld(path));
+    if (!plan.worldFiles.count(path)) plan.worldFiles.emplace(path, worlds::loadWorld(path));
   }
 
-  const fs::path outFolder = absoluteFolder(config.out);
-  const std::string dataHash = sha256File(config.data);
-  const std::string modelHash = config.model.empty() ? "" : sha256File(config.model);
-  Json header;
-  header["schema"] = kJournalSchema;
-  header["data"] = fs::absolute(config.data).lexically_normal().string();
-  header["data_sha256"] = dataHash;
-  header["policy"] = config.policy;
-  header["model"] = config.model.empty()
-                        ? Json(nullptr)
-                        : Json(fs::absolute(config.model).lexically_normal().string());
-  header["model_sha256"] = config.model.empty() ? Json(nullptr) : Json(modelHash);
-  header["episodes"] = count;
-  header["seed"] = config.seed;
-  header["blank_frames"] = config.blank_frames;
-  header["sample_steps"] = config.sample_steps;
-  header["convention"] = sim::toString(config.convention);
-  const auto modeJson = [&] {
+  detail::Provenance& p = plan.provenance;
+  p.policy = config.policy;
+  p.model = config.model.empty() ? "" : fs::absolute(config.model).lexically_normal().string();
+  p.model_sha256 = config.model.empty() ? "" : sha256File(config.model);
+  p.data = fs::absolute(config.data).lexically_normal().string();
+  p.data_sha256 = sha256File(config.data);
+  p.episodes_in_file = static_cast<long long>(episodes.size());
+  p.episodes = count;
+  p.seed = config.seed;
+  p.blank_frames = config.blank_frames;
+  p.sample_steps = config.sample_steps;
+  p.convention = config.convention;
+  // Only the dual-system runtime's runs have a mode (the files of other policies keep their
+  // bytes).
+  if (plan.dual) {
     Json m = Json::object();
     m["name"] = toString(dualConfig.mode);
     if (dualConfig.mode != DualMode::Lockstep) m["fresh"] = dualConfig.fresh;
@@ -331,79 +332,178 @@ EvalReport evaluate(const EvalConfig& config,
       m["fast_pass_ms"] = dualConfig.fast_pass_ms;
     }
     if (dualConfig.mode == DualMode::Async) m["time_scale"] = dualConfig.time_scale;
-    return m;
-  };
-  // Only the dual-system runtime's runs have a mode (the files of other policies keep their
-  // bytes).
-  if (dual) header["mode"] = modeJson();
+    p.mode = m;
+  }
+  p.dumps = std::min(config.dumps, count);
 
-  StagingFolder folder(config.out, evaluationKind(), config.force);
-  Journal journal(journalPath(config.out), config.out, header, config.force, count);
+  Json& header = plan.header;
+  header["schema"] = kJournalSchema;
+  header["data"] = p.data;
+  header["data_sha256"] = p.data_sha256;
+  header["policy"] = config.policy;
+  header["model"] = config.model.empty() ? Json(nullptr) : Json(p.model);
+  header["model_sha256"] = config.model.empty() ? Json(nullptr) : Json(p.model_sha256);
+  header["episodes"] = count;
+  header["seed"] = config.seed;
+  header["blank_frames"] = config.blank_frames;
+  header["sample_steps"] = config.sample_steps;
+  header["convention"] = sim::toString(config.convention);
+  if (plan.dual) header["mode"] = p.mode;
+  // Only a shard's journal names it (an unsharded one keeps its header).
+  if (config.shard) header["shard"] = cluster::shardText(*config.shard);
+  return plan;
+}
+
+// A round of a distributed run takes about this long (rank 0 sizes the next from the last),
+// with at least kMinRoundPerWorker and at most kMaxRoundPerWorker episodes per worker thread.
+constexpr double kRoundSeconds = 2.0;
+constexpr long long kMinRoundPerWorker = 4;
+constexpr long long kMaxRoundPerWorker = 256;
+
+// Which rank flies each job of a round: the dumped episodes on rank 0 (it alone writes the
+// folder), every other job on the rank with the fewest so far (the lowest of those): without
+// dumps, job k on rank k % R.
+std::vector<int> ownersOf(const std::vector<long long>& jobs, long long dumps, int ranks) {
+  std::vector<int> owners(jobs.size(), 0);
+  std::vector<long long> load(static_cast<std::size_t>(ranks), 0);
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    if (jobs[k] < dumps) ++load[0];
+  }
+  for (std::size_t k = 0; k < jobs.size(); ++k) {
+    if (jobs[k] < dumps) continue;
+    int best = 0;
+    for (int r = 1; r < ranks; ++r) {
+      if (load[std::size_t(r)] < load[std::size_t(best)]) best = r;
+    }
+    owners[k] = best;
+    ++load[std::size_t(best)];
+  }
+  return owners;
+}
+
+}  // namespace
+
+EvalReport evaluate(const EvalConfig& config,
+                    const std::function<void(const EvalProgress&)>& progress) {
+  const bool root = cluster::isRoot();
+  const bool distributed = cluster::distributed();
+  const int ranks = cluster::size();
+
+  // 1. The checks, on every rank (the same inputs: the same verdict) and agreed, so that a rank
+  // that sees something else (a file missing on its node) fails the job rather than hangs it.
+  // Not distributed, agree() rethrows the error itself.
+  std::optional<Plan> planned;
+  std::exception_ptr error;
+  try {
+    planned.emplace(makePlan(config));
+  } catch (...) {
+    error = std::current_exception();
+  }
+  cluster::agree(error);
+  const Plan& plan = *planned;
+  const std::vector<sim::Episode>& episodes = plan.episodes;
+  const long long count = plan.count;
+  const bool dual = plan.dual;
+  const DualSystemConfig& dualConfig = plan.dualConfig;
+
+  // 2. The output folder and the journal: rank 0's alone (the other ranks never touch them).
+  std::optional<StagingFolder> folder;
+  std::optional<Journal> journal;
+  if (root) {
+    try {
+      folder.emplace(config.out, config.shard ? evaluationShardKind() : evaluationKind(),
+                     config.force);
+      std::vector<char> member(static_cast<std::size_t>(count), 0);
+      for (long long i : plan.indices) member[std::size_t(i)] = 1;
+      journal.emplace(journalPath(config.out), config.out, plan.header, config.force, count,
+                      [member](long long i) { return member[std::size_t(i)] != 0; });
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }
+  cluster::agree(error);
   // A run that fails before it finished any episode leaves no journal behind.
   struct Cleanup {
-    Journal& journal;
+    std::optional<Journal>& journal;
     bool done = false;
     ~Cleanup() {
-      if (!done && !journal.appended()) journal.remove();
+      if (!done && journal && !journal->appended()) journal->remove();
     }
   } cleanup{journal};
 
+  // What the journal holds, told to every rank: '1' for an episode an earlier run finished.
   std::vector<std::optional<Result>> results(static_cast<std::size_t>(count));
   long long successes = 0;
-  for (auto& [index, result] : journal.finished()) {
-    successes += result.metrics.success;
-    results[static_cast<std::size_t>(index)] = std::move(result);
+  std::string journaledFlags(static_cast<std::size_t>(count), '0');
+  if (root) {
+    for (auto& [index, result] : journal->finished()) {
+      successes += result.metrics.success;
+      journaledFlags[static_cast<std::size_t>(index)] = '1';
+      results[static_cast<std::size_t>(index)] = std::move(result);
+    }
   }
+  journaledFlags = cluster::broadcast(journaledFlags);
+  auto journaled = [&](long long i) { return journaledFlags[static_cast<std::size_t>(i)] == '1'; };
+
   std::vector<long long> pending;
   long long redumps = 0;  // journaled episodes flown again for their dumps only
-  std::vector<char> journaled(static_cast<std::size_t>(count), 0);
-  for (long long i = 0; i < count; ++i) journaled[std::size_t(i)] = results[std::size_t(i)] ? 1 : 0;
-  for (long long i = 0; i < count; ++i) {
-    if (!journaled[std::size_t(i)]) {
+  for (long long i : plan.indices) {
+    if (!journaled(i)) {
       pending.push_back(i);
     } else if (i < config.dumps) {
       pending.push_back(i);
       ++redumps;
     }
   }
-  const long long resumed = count - static_cast<long long>(pending.size()) + redumps;
-  const fs::path dumpsDir = fs::path(folder.staging()) / "dumps";
-  if (config.dumps > 0) fs::create_directories(dumpsDir);
+  const long long total = static_cast<long long>(plan.indices.size());
+  const long long resumed = total - static_cast<long long>(pending.size()) + redumps;
+  const fs::path dumpsDir = root ? fs::path(folder->staging()) / "dumps" : fs::path();
+  if (root && config.dumps > 0) fs::create_directories(dumpsDir);
 
   std::mutex mutex;  // the journal and the results
+  // What rank 0 knows is done: its own episodes as they finish, the others' at each round's end.
   std::atomic<long long> doneNow{0}, successCount{successes};
   auto report = [&] {
-    if (!progress) return;
+    if (!progress || !root) return;
     EvalProgress p;
-    p.total = count;
+    p.total = total;
     p.resumed = resumed;
     p.done = resumed + doneNow;
     p.successes = successCount;
     progress(p);
   };
+  // Rank 0: an episode's entry into the journal and the results.
+  const std::string journalFile = journalPath(config.out);
+  auto keep = [&](long long index, const std::string& text, Result result) {
+    std::lock_guard<std::mutex> lock(mutex);
+    journal->append(text);
+    successCount += result.metrics.success;
+    results[static_cast<std::size_t>(index)] = std::move(result);
+    ++doneNow;
+  };
 
-  // Per worker: one environment per world, made, used and destroyed on the worker's thread (a
-  // GL context is current only on the thread that made it).
+  // One episode, on a worker of this rank: its journal entry's text ("" for an episode flown
+  // again for its dump only). Rank 0 journals its own at once.
   const int threads =
       static_cast<int>(std::max<long long>(1, std::min<long long>(config.threads, pending.size())));
+  // Per worker: one environment per world, made on the worker's thread and kept for the run:
+  // the rounds run on one WorkerPool, whose worker w is the same thread in every round, so a GL
+  // context stays on the thread that made it, and is destroyed there (worker_done).
   std::vector<std::map<std::string, std::unique_ptr<Environment>>> environments(
       static_cast<std::size_t>(threads));
-  ParallelOptions po;
-  po.threads = threads;
-  po.progress = [&](long long, long long) { report(); };
-  po.worker_done = [&](int worker) { environments[static_cast<std::size_t>(worker)].clear(); };
-  parallelEpisodes(static_cast<long long>(pending.size()), po, [&](int worker, long long job) {
-    const long long index = pending[static_cast<std::size_t>(job)];
+  auto fly = [&](int worker, long long index) -> std::string {
     const sim::Episode& episode = episodes[static_cast<std::size_t>(index)];
     auto& mine = environments[static_cast<std::size_t>(worker)];
     std::unique_ptr<Environment>& env = mine[episode.world_path];
     if (!env) {
-      env = std::make_unique<Environment>(worldFiles.at(episode.world_path), config.environment);
+      env =
+          std::make_unique<Environment>(plan.worldFiles.at(episode.world_path), config.environment);
     }
     const sim::ResolvedEpisode run = sim::resolveEpisode(episode, {});
     std::unique_ptr<Policy> policy;
     std::optional<RunRecorder> recorder;
     if (index < config.dumps) {
+      if (!root) throw std::logic_error("evaluate: a dumped episode away from rank 0");
       RecorderConfig rc;
       rc.convention = config.convention;
       rc.depth_max_range_m = config.environment.camera.max_range;
@@ -417,9 +517,9 @@ EvalReport evaluate(const EvalConfig& config,
     if (dual) {
       DualSystemConfig dc = dualConfig;
       dc.seed = mixSeed(config.seed, static_cast<std::uint64_t>(index));
-      flown = runDualSystem(*env, base.model, run, dc, needs, onStep);
+      flown = runDualSystem(*env, plan.base.model, run, dc, needs, onStep);
     } else {
-      policy = makePolicy(config.policy, optionsFor(index));
+      policy = makePolicy(config.policy, plan.optionsFor(index, config.seed));
       if (config.blank_frames) {
         policy = std::make_unique<BlankFramesPolicy>(std::move(policy), config.environment.camera);
       }
@@ -427,7 +527,7 @@ EvalReport evaluate(const EvalConfig& config,
     }
     if (recorder) recorder->finish(flown, run, env->world());
     // Journaled by an earlier run: only its dump was missing.
-    if (journaled[static_cast<std::size_t>(index)]) return;
+    if (journaled(index)) return "";
     const double wallMs =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const auto input = sim::metricsInput(run);
@@ -469,7 +569,7 @@ EvalReport evaluate(const EvalConfig& config,
         line["decision_ms_per_action"] = declared;
       }
       Json per = Json::array(), fastPer = Json::array(), slowPer = Json::array();
-      double total = 0;
+      double sum = 0;
       for (const StepTiming& t : flown.timing) {
         if (t.fast_ms) {
           fastPer.push_back(sim::roundForFile(*t.fast_ms, 1e-3));
@@ -478,18 +578,18 @@ EvalReport evaluate(const EvalConfig& config,
       }
       for (double ms : measuredDecisionMs(flown, dualConfig.mode)) {
         per.push_back(sim::roundForFile(ms, 1e-3));
-        total += ms;
+        sum += ms;
       }
-      timing["decision_ms"] = sim::roundForFile(total, 1e-3);
+      timing["decision_ms"] = sim::roundForFile(sum, 1e-3);
       timing["decision_ms_per_action"] = per;
       // Per decision (a chunk's first action): the fast system's K passes, and the slow
       // system's encode of the newest frame before it.
       timing["fast_ms_per_decision"] = fastPer;
       timing["slow_ms_per_decision"] = slowPer;
     } else if (policy->timesDecisions()) {
-      double total = 0;
-      for (const sim::StepRecord& r : flown.steps) total += r.decision_ms.value_or(0);
-      timing["decision_ms"] = sim::roundForFile(total, 1e-3);
+      double sum = 0;
+      for (const sim::StepRecord& r : flown.steps) sum += r.decision_ms.value_or(0);
+      timing["decision_ms"] = sim::roundForFile(sum, 1e-3);
     } else {
       timing["decision_ms"] = nullptr;
     }
@@ -497,133 +597,113 @@ EvalReport evaluate(const EvalConfig& config,
     entry["index"] = index;
     entry["episode"] = line;
     entry["timing"] = timing;
-    const std::string text = entry.dump() + "\n";
+    std::string text = entry.dump() + "\n";
     // Read back from the object the journal holds, as a resumed run reads it.
-    Result result = resultFrom(journalPath(config.out), std::move(line), std::move(timing));
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      journal.append(text);
-      successCount += result.metrics.success;
-      results[static_cast<std::size_t>(index)] = std::move(result);
-      ++doneNow;
+    if (root)
+      keep(index, text, detail::resultFrom(journalFile, std::move(line), std::move(timing)));
+    return text;
+  };
+  auto run = [&](int worker, long long index) -> std::string {
+    std::string text;
+    if (distributed) {
+      text = fly(worker, index);  // clusterEpisodes names the rank and the episode
+    } else {
+      try {
+        text = fly(worker, index);
+      } catch (const Error& e) {
+        throw Error(plan.nameOf(index) + ": " + e.what());
+      }
     }
-    if (config.after_journaled) config.after_journaled(index);
-  });
+    if (root && !text.empty() && config.after_journaled) config.after_journaled(index);
+    return text;
+  };
+
+  // 3. The pending episodes in rounds. One process: a single round (nobody to wait for), rank
+  // 0 journaling each episode as it finishes. Distributed: rounds of about kRoundSeconds across
+  // the ranks; rank 0 journals its own episodes as they finish and the others' once the round
+  // has gathered them, so that a killed job loses at most a round of the other ranks' work.
+  ParallelOptions po;
+  po.threads = threads;
+  if (root && progress) po.progress = [&](long long, long long) { report(); };
+  WorkerPool pool(threads,
+                  [&](int worker) { environments[static_cast<std::size_t>(worker)].clear(); });
+  const long long minRound = static_cast<long long>(ranks) * threads * kMinRoundPerWorker;
+  const long long maxRound = static_cast<long long>(ranks) * threads * kMaxRoundPerWorker;
+  long long roundSize = distributed ? minRound : static_cast<long long>(pending.size());
+  for (std::size_t at = 0; at < pending.size();) {
+    const std::size_t n =
+        std::min<std::size_t>(static_cast<std::size_t>(roundSize), pending.size() - at);
+    const std::vector<long long> jobs(pending.begin() + static_cast<std::ptrdiff_t>(at),
+                                      pending.begin() + static_cast<std::ptrdiff_t>(at + n));
+    at += n;
+    const bool lastRound = at >= pending.size();
+    const std::vector<int> owners = ownersOf(jobs, config.dumps, ranks);
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<std::string> texts = cluster::clusterEpisodes(
+        jobs, po, run, [&](long long index) { return plan.nameOf(index); },
+        [&](std::size_t k) { return owners[k]; }, &pool);
+    if (!distributed) continue;
+    if (root) {
+      try {
+        for (std::size_t k = 0; k < jobs.size(); ++k) {
+          if (owners[k] == 0 || texts[k].empty()) continue;
+          const long long index = jobs[k];
+          const Json entry = json::parse(texts[k], journalFile);
+          keep(index, texts[k],
+               detail::resultFrom(journalFile, entry.at("episode"), entry.at("timing")));
+          if (config.after_journaled) config.after_journaled(index);
+        }
+      } catch (...) {
+        error = std::current_exception();
+      }
+      if (!lastRound) report();  // the last one is reported once, below
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double rate = double(n) / std::max(seconds, 1e-3);
+      roundSize = std::clamp<long long>(std::llround(rate * kRoundSeconds), minRound, maxRound);
+    }
+    cluster::agree(error);
+    roundSize = std::stoll(cluster::broadcast(std::to_string(roundSize)));
+  }
+  pool.finish();
   report();
 
-  // Everything by index: the same bytes whatever the threads, the order they finished in, or
-  // how many runs it took.
-  std::string episodesText, timingText;
-  std::vector<sim::EpisodeMetrics> all;
-  std::map<std::string, long long> reasons;
-  for (sim::EndReason r :
-       {sim::EndReason::Stop, sim::EndReason::Collision, sim::EndReason::StepLimit,
-        sim::EndReason::OutOfBounds, sim::EndReason::None}) {
-    reasons[reasonKey(r)] = 0;
-  }
-  long long wins = 0;
-  for (const std::optional<Result>& r : results) {
-    episodesText += r->line.dump() + "\n";
-    timingText += r->timing.dump() + "\n";
-    all.push_back(r->metrics);
-    ++reasons[reasonKey(r->reason)];
-    wins += r->metrics.success;
-  }
+  // 4. Rank 0 writes the folder by index (the same bytes whatever the ranks, threads, order or
+  // runs), agreed so that every rank ends with its verdict.
   EvalReport out;
-  out.episodes = count;
+  if (root) {
+    try {
+      std::vector<const Result*> mine;
+      for (long long i : plan.indices) mine.push_back(&*results[static_cast<std::size_t>(i)]);
+      const fs::path outFolder = detail::absoluteFolder(config.out);
+      if (config.shard) {
+        out =
+            detail::writeShard(folder->staging(), outFolder, plan.provenance, *config.shard, mine);
+      } else {
+        out = detail::writeEvaluation(folder->staging(), outFolder, plan.provenance, mine);
+      }
+      folder->commit();
+      cleanup.done = true;
+      journal->remove();
+      const std::string earlier =
+          resumed ? " (" + std::to_string(resumed) + " from an earlier run)" : "";
+      if (config.shard) {
+        out.summary = "shard " + cluster::shardText(*config.shard) + ": " + std::to_string(total) +
+                      " of " + std::to_string(count) + " episodes" + earlier +
+                      (total > 0 ? ", " + detail::figures(out) : "") + "; results in " +
+                      config.out + " (fsdvln eval merge puts the shards together)";
+      } else {
+        out.summary = std::to_string(count) + " episodes" + earlier + ", " + detail::figures(out) +
+                      "; results in " + config.out;
+      }
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }
+  cluster::agree(error);
+  out.episodes = total;
   out.resumed = resumed;
-  out.aggregate = sim::aggregate(all);
-  out.aggregate.convention = config.convention;
-  out.success_interval = wilsonInterval(wins, count);
-
-  Json summary;
-  summary["schema"] = kSummarySchema;
-  summary["policy"] = config.policy;
-  Json model = nullptr;
-  if (!config.model.empty()) {
-    model = Json::object();
-    model["file"] = relativeTo(outFolder, config.model);
-    model["sha256"] = modelHash;
-  }
-  summary["model"] = model;
-  Json data;
-  data["file"] = relativeTo(outFolder, config.data);
-  data["sha256"] = dataHash;
-  data["episodes_in_file"] = episodes.size();
-  summary["data"] = data;
-  summary["episodes"] = count;
-  summary["seed"] = config.seed;
-  summary["blank_frames"] = config.blank_frames;
-  summary["sample_steps"] = config.sample_steps;
-  summary["convention"] = sim::toString(config.convention);
-  if (dual) summary["mode"] = modeJson();
-  if (config.dumps > 0) summary["dumps"] = std::min(config.dumps, count);
-  summary["metrics"] = sim::aggregateToJson(out.aggregate);
-  Json ci;
-  ci["method"] = "wilson";
-  ci["level"] = 0.95;
-  ci["successes"] = wins;
-  ci["low"] = sim::roundForFile(out.success_interval.low);
-  ci["high"] = sim::roundForFile(out.success_interval.high);
-  summary["success_rate_ci95"] = ci;
-  Json ends = Json::object();
-  for (sim::EndReason r :
-       {sim::EndReason::Stop, sim::EndReason::Collision, sim::EndReason::StepLimit,
-        sim::EndReason::OutOfBounds, sim::EndReason::None}) {
-    ends[reasonKey(r)] = reasons[reasonKey(r)];
-  }
-  summary["end_reasons"] = ends;
-
-  const sim::AggregateMetrics& a = out.aggregate;
-  Table table({{"field", Table::Align::Left}, {"value", Table::Align::Left}});
-  table.addRow({"policy", config.policy + (config.blank_frames ? " (blank frames)" : "")});
-  table.addRow({"model", config.model.empty()
-                             ? std::string("none")
-                             : model["file"].get<std::string>() + " (sha256 " + modelHash + ")"});
-  table.addRow({"data", data["file"].get<std::string>() + " (sha256 " + dataHash + ")"});
-  table.addRow({"episodes", std::to_string(count) + " of " + std::to_string(episodes.size())});
-  table.addRow({"seed", std::to_string(config.seed)});
-  if (config.sample_steps > 0)
-    table.addRow({"sample steps (K)", std::to_string(config.sample_steps)});
-  table.addRow({"convention", sim::toString(config.convention)});
-  if (dual) table.addRow({"mode", modeJson().dump()});
-  table.addRow({"SR", percent(a.success_rate) + " (95 % Wilson interval " +
-                          percent(out.success_interval.low) + " to " +
-                          percent(out.success_interval.high) + ")"});
-  table.addRow({"OSR", percent(a.oracle_success_rate)});
-  table.addRow({"SPL", optionalFixed(a.spl, 3)});
-  table.addRow({"NE", fixed(a.ne_m, 2) + " m"});
-  table.addRow({"nDTW", optionalFixed(a.ndtw, 3)});
-  table.addRow({"SDTW", optionalFixed(a.sdtw, 3)});
-  table.addRow({"collision rate", percent(a.collision_rate)});
-  table.addRow({"steps (mean)", fixed(a.steps, 1)});
-  table.addRow({"path length (mean)", fixed(a.path_length_m, 1) + " m"});
-  table.addRow({"mission time (mean)", fixed(a.mission_time_s, 1) + " s"});
-  std::string endText;
-  for (const auto& [key, n] : ends.items()) {
-    endText += (endText.empty() ? "" : ", ") + key + " " + std::to_string(n.get<long long>());
-  }
-  table.addRow({"end reasons", endText});
-  const std::string markdown =
-      "# Evaluation: " + config.policy + " on " + data["file"].get<std::string>() + " (" +
-      sim::toString(config.convention) + " metrics)\n\n" + table.markdown();
-
-  const fs::path staging(folder.staging());
-  writeFileAtomic((staging / "episodes.jsonl").string(), episodesText);
-  writeFileAtomic((staging / "timing.jsonl").string(), timingText);
-  writeFileAtomic((staging / "summary.md").string(), markdown);
-  writeFileAtomic((staging / "summary.json").string(), json::dumpReadable(summary));
-  folder.commit();
-  cleanup.done = true;
-  journal.remove();
-
-  out.summary = std::to_string(count) + " episodes" +
-                (resumed ? " (" + std::to_string(resumed) + " from an earlier run)" : "") +
-                ", SR " + percent(a.success_rate) + " [" + percent(out.success_interval.low) +
-                ", " + percent(out.success_interval.high) + "], OSR " +
-                percent(a.oracle_success_rate) + ", SPL " + optionalFixed(a.spl, 3) + ", NE " +
-                fixed(a.ne_m, 1) + " m, collisions " + percent(a.collision_rate) + "; results in " +
-                config.out;
+  out.summary = cluster::broadcast(out.summary);
   return out;
 }
 

@@ -4,8 +4,11 @@
 // resumable: every finished episode is appended to a journal beside the output folder, and a run
 // with the same arguments skips what the journal holds (a torn last line is dropped), ending with
 // the bytes an uninterrupted run writes. The output folder is built out of sight and renamed into
-// place at the end (core/staging.h, the one --force rule). Formats: docs/formats.md; how it
-// works: docs/internals/eval.md.
+// place at the end (core/staging.h, the one --force rule). Under `mpirun -n R` the episodes are
+// flown in rounds across the ranks (core/cluster.h) and rank 0 alone journals and writes; with
+// a shard (`--shard I/N`) only the episodes i % N == I are flown, into a shard folder that
+// `eval merge` (agent/eval/merge.h) puts together with the others. Formats: docs/formats.md;
+// how it works: docs/internals/eval.md.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +18,7 @@
 
 #include "agent/runtime/dual_system.h"
 #include "agent/runtime/environment.h"
+#include "core/cluster.h"
 #include "core/staging.h"
 #include "sim/metrics.h"
 
@@ -22,9 +26,12 @@ namespace fsd::agent::eval {
 
 inline constexpr const char* kSummarySchema = "fsdvln.eval/1";
 inline constexpr const char* kJournalSchema = "fsdvln.eval_journal/1";
+inline constexpr const char* kShardSchema = "fsdvln.eval_shard/1";
 // What --force may replace: a folder whose summary.json has kSummarySchema and that holds only
 // what an evaluation writes.
 const FolderKind& evaluationKind();
+// The same for a shard folder (summary.json of kShardSchema).
+const FolderKind& evaluationShardKind();
 
 struct EvalConfig {
   std::string data;    // the episode file (fsdvln.episode/1 lines), a data set split or any other
@@ -44,11 +51,16 @@ struct EvalConfig {
   // montage, metrics) of the first N episodes, into OUT/dumps/NNNNN/ (the episode's index); a
   // resumed run flies those of its journaled episodes again for their dumps.
   long long dumps = 0;
+  // Only the episodes i with i % shard.count == shard.index (of the first `limit`), into a shard
+  // folder (summary.json of kShardSchema, episodes.jsonl, timing.jsonl, dumps/) for `eval
+  // merge`; refused under mpirun with more than one rank (the ranks split the episodes already).
+  std::optional<cluster::Shard> shard;
   std::string out;                // the output folder
   bool force = false;             // replace an earlier evaluation, or start an unfinished one over
   EnvironmentConfig environment;  // the simulator and the run camera (defaults)
-  // Called on the worker thread once an episode's line is in the journal; what it throws ends
-  // the run as a failing episode would (the tests interrupt a run there, as a kill would).
+  // Called once an episode's line is in the journal (on the worker thread that flew it; under
+  // mpirun, at rank 0, on the calling thread for the other ranks' episodes); what it throws
+  // ends the run as a failing episode would (the tests interrupt a run there, as a kill would).
   std::function<void(long long index)> after_journaled;
 };
 
@@ -70,7 +82,8 @@ struct EvalProgress {
 };
 
 struct EvalReport {
-  long long episodes = 0, resumed = 0;
+  long long episodes = 0, resumed = 0;  // of a shard: its own
+  // Under mpirun: rank 0's; the other ranks get the summary line alone.
   sim::AggregateMetrics aggregate;
   Interval success_interval;
   std::string summary;  // one line for people
@@ -79,7 +92,12 @@ struct EvalReport {
 // Checks everything (flags' values, the episode file, the policy, its model and the data set's
 // vocabulary, the output folder and the journal) before any episode runs; throws fsd::Error
 // with one line then and writes nothing. `progress` is called from the calling thread, about 4
-// times a second and once at the end.
+// times a second and once at the end (under mpirun: at rank 0 only, with the job's progress).
+//
+// Under mpirun every rank calls it with the same config. The checks run on every rank and are
+// agreed (cluster::agree: a failure anywhere fails every rank with the same
+// cluster::AgreedError, "rank R of N: ..."); only rank 0 makes the output folder and the journal;
+// a failing episode fails the job with "rank R of N: episode I (ID): ...".
 EvalReport evaluate(const EvalConfig& config,
                     const std::function<void(const EvalProgress&)>& progress = {});
 
