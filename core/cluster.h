@@ -3,9 +3,9 @@
 // process the collectives are identities, so a command is written once. No MPI type leaves
 // this file's .cpp.
 //
-// The rules (docs/internals/core.md, "core/cluster.h"): every rank calls the collectives in the same order;
-// work that can fail on one rank only (an episode, a file) is closed by agree(), which tells
-// every rank whether any failed and with what, so that no rank waits for one that left.
+// The rules (docs/internals/core.md, "core/cluster.h"): every rank calls the collectives in the
+// same order; work that can fail on one rank only (an episode, a file) is closed by agree(), which
+// tells every rank whether any failed and with what, so that no rank waits for one that left.
 #pragma once
 
 #include <cstddef>
