@@ -3,9 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <memory>
+#include <optional>
 
+#include "core/bytes.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
@@ -13,6 +17,7 @@
 #include "core/random.h"
 #include "core/staging.h"
 #include "instructions/tokenizer.h"
+#include "sim/episode_bytes.h"
 #include "sim/simulator_json.h"
 #include "worlds/world_json.h"
 
@@ -84,135 +89,40 @@ void add(BuildCounters& a, const BuildCounters& b) {
   a.expanded += b.expanded;
 }
 
-}  // namespace
-
-std::string worldFileName(const std::string& source, std::vector<std::string>& taken) {
-  const fs::path p(source);
-  std::string name = p.filename().string();
-  for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k) {
-    name = p.stem().string() + "-" + std::to_string(k) + p.extension().string();
-  }
-  taken.push_back(name);
-  return "worlds/" + name;
+std::string episodeId(const Job& job) {
+  char id[64];
+  std::snprintf(id, sizeof id, "%s_%06lld", kSplitNames[job.split], job.index_in_split);
+  return id;
 }
 
-const FolderKind& datasetKind() {
-  static const FolderKind kind{
-      "a data set folder",
-      "manifest.json",
-      kManifestSchema,
-      // stats.png: where docs/performance.md has `dataset stats --out` draw the figure.
-      {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "worlds/*", "stats.png"}};
-  return kind;
+void putCounters(ByteWriter& out, const BuildCounters& c) {
+  out.put(c.attempts).put(c.no_goal).put(c.no_start).put(c.no_path).put(c.bad_length);
+  out.put(c.straight).put(c.replay).put(c.expanded);
 }
 
-DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress) {
-  DatasetSummary summary;
-  if (config.worlds.empty()) throw Error("--worlds: expected at least one world file");
-  if (config.episodes < 1) {
-    throw Error("--episodes: expected a positive count, got " + std::to_string(config.episodes));
-  }
-  if (config.episodes > kMaxDatasetEpisodes) {
-    throw Error("--episodes: expected at most " + std::to_string(kMaxDatasetEpisodes) +
-                " episodes (the largest data set a build holds in memory and verify reads back), "
-                "got " +
-                std::to_string(config.episodes));
-  }
-  if (!(config.val_seen_fraction >= 0) || !(config.val_unseen_fraction >= 0) ||
-      config.val_seen_fraction + config.val_unseen_fraction >= 1) {
-    throw Error("split fractions: expected val_seen + val_unseen below 1");
-  }
-  // Checks the --force rule before any work.
-  StagingFolder out(config.out, datasetKind(), config.force);
+BuildCounters getCounters(ByteReader& in) {
+  BuildCounters c;
+  for (long long* v : {&c.attempts, &c.no_goal, &c.no_start, &c.no_path, &c.bad_length, &c.straight,
+                       &c.replay, &c.expanded})
+    *v = in.get<long long>();
+  return c;
+}
+
+// Rank 0: the episodes gathered (their bytes, freed as they are read), the folder written.
+void writeDataset(const DatasetConfig& config, StagingFolder& out,
+                  const std::vector<WorldEntry>& worlds, const long long counts[3],
+                  std::vector<std::string>& results, const std::string& style,
+                  DatasetSummary& summary) {
   const fs::path staging(out.staging());
-
-  std::vector<WorldEntry> worlds;
-  std::vector<std::string> names;
-  for (const std::string& path : config.worlds) {
-    WorldEntry w;
-    w.source = path;
-    w.bytes = readTextFile(path);
-    w.world = worlds::parseWorld(w.bytes, path);
-    w.file = worldFileName(path, names);
-    w.unseen = w.world.style && *w.world.style == config.unseen_style;
-    worlds.push_back(std::move(w));
-  }
-  std::vector<int> seen, unseen;
-  for (std::size_t i = 0; i < worlds.size(); ++i) {
-    (worlds[i].unseen ? unseen : seen).push_back(static_cast<int>(i));
-  }
-  const std::string style(worlds::toString(config.unseen_style));
-  if (seen.empty()) {
-    throw Error("--worlds: every world has the unseen style " + style +
-                ": none is left for training");
-  }
-  if (unseen.empty()) {
-    summary.warnings.push_back("no world has the unseen style " + style + ": val_unseen is empty");
-  }
-
   const long long n = config.episodes;
-  long long counts[3];
-  counts[2] = unseen.empty() ? 0 : roundCount(n * config.val_unseen_fraction);
-  counts[1] = roundCount(n * config.val_seen_fraction);
-  counts[0] = n - counts[1] - counts[2];
-  if (counts[0] < 1) {
-    throw Error("--episodes: expected enough episodes for a training split, got " +
-                std::to_string(n));
+  std::vector<sim::Episode> episodes;
+  episodes.reserve(results.size());
+  for (std::string& r : results) {
+    ByteReader in(r);
+    add(summary.counters, getCounters(in));
+    episodes.push_back(sim::getEpisode(in));
+    std::string().swap(r);  // one copy of the data set in memory at a time
   }
-
-  // Global index order: train, val_seen, val_unseen; within a split, contiguous blocks per
-  // world, so that a thread keeps one simulator for many episodes.
-  std::vector<Job> jobs;
-  jobs.reserve(static_cast<std::size_t>(n));
-  for (int s = 0; s < 3; ++s) {
-    const std::vector<int>& pool = s == 2 ? unseen : seen;
-    for (long long j = 0; j < counts[s]; ++j) {
-      const int w =
-          pool[static_cast<std::size_t>(j * static_cast<long long>(pool.size()) / counts[s])];
-      jobs.push_back({s, w, j});
-      ++worlds[static_cast<std::size_t>(w)].episodes;
-    }
-  }
-
-  // Per thread, the simulator of the world it last worked in (one at a time keeps memory flat)
-  // and its counters.
-  struct Worker {
-    int world = -1;
-    std::unique_ptr<sim::Simulator> simulator;
-    std::unique_ptr<EpisodeBuilder> builder;
-    BuildCounters counters;
-  };
-  ParallelOptions options;
-  options.threads = std::max(1, config.threads);
-  options.progress = progress;
-  std::vector<Worker> workers(static_cast<std::size_t>(options.threads));
-  std::vector<std::optional<sim::Episode>> results(jobs.size());
-  parallelEpisodes(n, options, [&](int t, long long i) {
-    Worker& w = workers[static_cast<std::size_t>(t)];
-    const Job& job = jobs[static_cast<std::size_t>(i)];
-    const WorldEntry& world = worlds[static_cast<std::size_t>(job.world)];
-    if (job.world != w.world) {
-      w.builder.reset();
-      w.simulator.reset();
-      w.simulator = std::make_unique<sim::Simulator>(world.world, config.simulator);
-      w.builder = std::make_unique<EpisodeBuilder>(*w.simulator, config.episode);
-      w.world = job.world;
-    }
-    auto e = w.builder->build(mixSeed(config.seed, static_cast<std::uint64_t>(i)), &w.counters);
-    if (!e) {
-      throw Error(world.source + ": no episode found in " +
-                  std::to_string(config.episode.attempts) +
-                  " attempts (too few landmarks, streets or free space?)");
-    }
-    char id[64];
-    std::snprintf(id, sizeof id, "%s_%06lld", kSplitNames[job.split], job.index_in_split);
-    e->episode_id = id;
-    e->split = kSplitNames[job.split];
-    e->world = world.file;
-    results[static_cast<std::size_t>(i)] = std::move(e);
-  });
-  if (progress) progress(n, n);
-  for (const Worker& w : workers) add(summary.counters, w.counters);
 
   std::error_code ec;
   fs::create_directories(staging / "worlds", ec);
@@ -226,11 +136,10 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
     std::vector<sim::Episode> split;
     split.reserve(static_cast<std::size_t>(counts[s]));
     for (long long j = 0; j < counts[s]; ++j, ++k) {
-      split.push_back(std::move(*results[k]));
+      split.push_back(std::move(episodes[k]));
       if (s == 0) train_texts.push_back(split.back().instruction);
     }
     sim::saveEpisodes(split, (staging / (std::string(kSplitNames[s]) + ".jsonl")).string());
-    summary.counts[s] = counts[s];
   }
   const Tokenizer vocab = Tokenizer::build(train_texts);
   vocab.save((staging / "vocab.json").string());
@@ -276,6 +185,179 @@ DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progr
                           {"replay_failed", c.replay},  {"expanded_nodes", c.expanded}};
   writeFileAtomic((staging / "manifest.json").string(), json::dumpReadable(manifest));
   out.commit();
+}
+
+}  // namespace
+
+std::string worldFileName(const std::string& source, std::vector<std::string>& taken) {
+  const fs::path p(source);
+  std::string name = p.filename().string();
+  for (int k = 2; std::find(taken.begin(), taken.end(), name) != taken.end(); ++k) {
+    name = p.stem().string() + "-" + std::to_string(k) + p.extension().string();
+  }
+  taken.push_back(name);
+  return "worlds/" + name;
+}
+
+const FolderKind& datasetKind() {
+  static const FolderKind kind{
+      "a data set folder",
+      "manifest.json",
+      kManifestSchema,
+      // stats.png: where docs/performance.md has `dataset stats --out` draw the figure.
+      {"train.jsonl", "val_seen.jsonl", "val_unseen.jsonl", "vocab.json", "worlds/*", "stats.png"}};
+  return kind;
+}
+
+DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress) {
+  DatasetSummary summary;
+  if (config.worlds.empty()) throw Error("--worlds: expected at least one world file");
+  if (config.episodes < 1) {
+    throw Error("--episodes: expected a positive count, got " + std::to_string(config.episodes));
+  }
+  if (config.episodes > kMaxDatasetEpisodes) {
+    throw Error("--episodes: expected at most " + std::to_string(kMaxDatasetEpisodes) +
+                " episodes (the largest data set a build holds in memory and verify reads back), "
+                "got " +
+                std::to_string(config.episodes));
+  }
+  if (!(config.val_seen_fraction >= 0) || !(config.val_unseen_fraction >= 0) ||
+      config.val_seen_fraction + config.val_unseen_fraction >= 1) {
+    throw Error("split fractions: expected val_seen + val_unseen below 1");
+  }
+  // Under mpirun every rank reads the inputs (the same on each) and builds its share of the
+  // episodes; rank 0 alone checks the --force rule, gathers the episodes and writes the folder.
+  // A failure only some ranks meet is agreed (core/cluster.h), so every rank leaves with it.
+  std::optional<StagingFolder> out;
+  std::vector<WorldEntry> worlds;
+  std::vector<int> seen, unseen;
+  const std::string style(worlds::toString(config.unseen_style));
+  const long long n = config.episodes;
+  long long counts[3] = {0, 0, 0};
+  std::vector<Job> jobs;
+  std::exception_ptr early;
+  try {
+    // Checks the --force rule before any work.
+    if (cluster::isRoot()) out.emplace(config.out, datasetKind(), config.force);
+    std::vector<std::string> names;
+    for (const std::string& path : config.worlds) {
+      WorldEntry w;
+      w.source = path;
+      w.bytes = readTextFile(path);
+      w.world = worlds::parseWorld(w.bytes, path);
+      w.file = worldFileName(path, names);
+      w.unseen = w.world.style && *w.world.style == config.unseen_style;
+      worlds.push_back(std::move(w));
+    }
+    for (std::size_t i = 0; i < worlds.size(); ++i) {
+      (worlds[i].unseen ? unseen : seen).push_back(static_cast<int>(i));
+    }
+    if (seen.empty()) {
+      throw Error("--worlds: every world has the unseen style " + style +
+                  ": none is left for training");
+    }
+    counts[2] = unseen.empty() ? 0 : roundCount(n * config.val_unseen_fraction);
+    counts[1] = roundCount(n * config.val_seen_fraction);
+    counts[0] = n - counts[1] - counts[2];
+    if (counts[0] < 1) {
+      throw Error("--episodes: expected enough episodes for a training split, got " +
+                  std::to_string(n));
+    }
+  } catch (...) {
+    early = std::current_exception();
+  }
+  cluster::agree(early);
+  if (unseen.empty()) {
+    summary.warnings.push_back("no world has the unseen style " + style + ": val_unseen is empty");
+  }
+
+  // Global index order: train, val_seen, val_unseen; within a split, contiguous blocks per
+  // world, so that a thread keeps one simulator for many episodes.
+  jobs.reserve(static_cast<std::size_t>(n));
+  for (int s = 0; s < 3; ++s) {
+    const std::vector<int>& pool = s == 2 ? unseen : seen;
+    for (long long j = 0; j < counts[s]; ++j) {
+      const int w =
+          pool[static_cast<std::size_t>(j * static_cast<long long>(pool.size()) / counts[s])];
+      jobs.push_back({s, w, j});
+      ++worlds[static_cast<std::size_t>(w)].episodes;
+    }
+  }
+
+  // Per thread, the simulator of the world it last worked in (one at a time keeps memory flat).
+  // Episode i goes to rank i mod R (cluster::clusterEpisodes): each rank still meets the worlds
+  // in blocks. An episode's result is its bytes and the counters of its attempts, summed at rank
+  // 0 in index order (integers: the same totals for any split).
+  struct Worker {
+    int world = -1;
+    std::unique_ptr<sim::Simulator> simulator;
+    std::unique_ptr<EpisodeBuilder> builder;
+  };
+  ParallelOptions options;
+  options.threads = std::max(1, config.threads);
+  options.progress = progress;
+  if (progress && cluster::distributed()) {
+    // A rank sees its own share; rank 0's bar shows the job's estimate from it.
+    options.progress = [&](long long done, long long share) {
+      progress(share > 0 ? done * n / share : 0, n);
+    };
+  }
+  std::vector<Worker> workers(static_cast<std::size_t>(options.threads));
+  std::vector<long long> indices(static_cast<std::size_t>(n));
+  for (long long i = 0; i < n; ++i) indices[static_cast<std::size_t>(i)] = i;
+  std::vector<std::string> results = cluster::clusterEpisodes(
+      indices, options,
+      [&](int t, long long i) {
+        Worker& w = workers[static_cast<std::size_t>(t)];
+        const Job& job = jobs[static_cast<std::size_t>(i)];
+        const WorldEntry& world = worlds[static_cast<std::size_t>(job.world)];
+        if (job.world != w.world) {
+          w.builder.reset();
+          w.simulator.reset();
+          w.simulator = std::make_unique<sim::Simulator>(world.world, config.simulator);
+          w.builder = std::make_unique<EpisodeBuilder>(*w.simulator, config.episode);
+          w.world = job.world;
+        }
+        BuildCounters counters;
+        auto e = w.builder->build(mixSeed(config.seed, static_cast<std::uint64_t>(i)), &counters);
+        if (!e) {
+          throw Error(world.source + ": no episode found in " +
+                      std::to_string(config.episode.attempts) +
+                      " attempts (too few landmarks, streets or free space?)");
+        }
+        e->episode_id = episodeId(job);
+        e->split = kSplitNames[job.split];
+        e->world = world.file;
+        ByteWriter bytes;
+        putCounters(bytes, counters);
+        sim::putEpisode(bytes, *e);
+        return bytes.take();
+      },
+      [&](long long i) {
+        return "episode " + std::to_string(i) + " (" + episodeId(jobs[std::size_t(i)]) + ")";
+      });
+  workers.clear();  // their simulators, before rank 0 holds the data set twice
+  if (progress) progress(n, n);
+
+  // Only rank 0 writes; a failure there is agreed too, so the other ranks leave with it.
+  std::exception_ptr late;
+  if (cluster::isRoot()) {
+    try {
+      writeDataset(config, *out, worlds, counts, results, style, summary);
+    } catch (...) {
+      late = std::current_exception();
+    }
+  }
+  cluster::agree(late);
+  // Every rank returns the same summary.
+  ByteWriter told;
+  told.put<std::uint64_t>(summary.vocab_size);
+  putCounters(told, summary.counters);
+  const std::string heard = cluster::broadcast(told.bytes());
+  ByteReader back(heard);
+  summary.vocab_size = back.get<std::uint64_t>();
+  summary.counters = getCounters(back);
+  for (int s = 0; s < 3; ++s) summary.counts[s] = counts[s];
   return summary;
 }
 

@@ -62,6 +62,10 @@ struct DatasetSummary {
 
 // Throws fsd::Error (one line) for bad inputs: no worlds, an unreadable world, an existing
 // folder without `force`, no world left for training, a world where no episode can be made.
+// Under mpirun (core/cluster.h) every rank calls it alike: episode i is built on rank i mod R,
+// rank 0 gathers them and alone writes the folder (the same bytes as one process), and every
+// rank returns the same summary; a failure on any rank is every rank's
+// (cluster::AgreedError, an episode's named with its rank and index).
 DatasetSummary buildDataset(const DatasetConfig& config, const ProgressFn& progress = nullptr);
 
 struct SplitVerification {

@@ -7,6 +7,7 @@
 
 #include "agent/eval/safety.h"
 #include "agent/runtime/policy.h"
+#include "core/cluster.h"
 #include "core/text.h"
 #include "sim/crosscheck.h"
 #include "sim/simulator.h"
@@ -231,11 +232,13 @@ void setupSafety(CLI::App& parent) {
                     p.phase == "generating" ? "" : fsd::format("collisions %lld", p.collisions));
       };
     }
+    // Under mpirun every rank returns rank 0's report: each exits with the same code, the
+    // budget's error said once.
     const auto report = fsd::agent::eval::runSafety(config, progress);
     fsd::tools::printText(report.summary);
     if (!report.budget_failures.empty()) {
-      throw fsd::Error("safety: " + std::to_string(report.budget_failures.size()) +
-                       " budget(s) exceeded, see " + config.out + "/report.md");
+      throw fsd::cluster::AgreedError("safety: " + std::to_string(report.budget_failures.size()) +
+                                      " budget(s) exceeded, see " + config.out + "/report.md");
     }
   });
 }

@@ -1,10 +1,12 @@
 // `fsdvln train`: train a policy on a data set's train split (agent/train).
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <exception>
 #include <filesystem>
 #include <memory>
 
 #include "agent/train/trainer.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/text.h"
 #include "tools/command.h"
@@ -77,22 +79,32 @@ void setupTrain(CLI::App& app) {
   cmd->add_flag("--quiet", args->quiet, "no progress line");
   cmd->callback([args] {
     namespace train = fsd::agent::train;
-    train::TrainConfig config =
-        args->config.empty()
-            ? *train::preset(args->preset, args->model.empty() ? "fsd" : args->model)
-            : train::loadTrainConfig(args->config);
-    const std::string policy = args->model.empty() ? config.policy() : args->model;
-    if (policy != config.policy())
-      throw fsd::Error(args->config + ": /baseline: the config of " + config.policy() +
-                       ", not of --model " + policy);
-    if (!args->init.empty()) {
-      if (policy != "fsd")
-        throw fsd::Error("--init: starts an fsd run from an fsd model; not for " + policy);
-      config = train::withInit(std::move(config), args->init);
+    train::TrainConfig config;
+    std::string policy;
+    train::TrainData data;
+    // Every rank reads the same inputs and fails alike: said once (cluster::agree); with one
+    // process the error itself.
+    std::exception_ptr failed;
+    try {
+      config = args->config.empty()
+                   ? *train::preset(args->preset, args->model.empty() ? "fsd" : args->model)
+                   : train::loadTrainConfig(args->config);
+      policy = args->model.empty() ? config.policy() : args->model;
+      if (policy != config.policy())
+        throw fsd::Error(args->config + ": /baseline: the config of " + config.policy() +
+                         ", not of --model " + policy);
+      if (!args->init.empty()) {
+        if (policy != "fsd")
+          throw fsd::Error("--init: starts an fsd run from an fsd model; not for " + policy);
+        config = train::withInit(std::move(config), args->init);
+      }
+      data = train::loadTrainData(
+          args->data, config.episodes,
+          config.baseline ? config.baseline->maxTextTokens() : config.model.slow.max_text_tokens);
+    } catch (...) {
+      failed = std::current_exception();
     }
-    const train::TrainData data = train::loadTrainData(
-        args->data, config.episodes,
-        config.baseline ? config.baseline->maxTextTokens() : config.model.slow.max_text_tokens);
+    fsd::cluster::agree(failed);
     TrainProgress bar;
     train::TrainOptions o;
     o.run_dir = args->out;
@@ -106,11 +118,20 @@ void setupTrain(CLI::App& app) {
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     const std::string where = std::filesystem::path(args->out) / "model.safetensors";
-    fsd::tools::printLine(
-        r.finished ? where + ": " + std::to_string(r.steps) + " steps, final loss " +
-                         fsd::fixed(r.final_loss, 4) + ", " + fsd::fixed(secs / 60, 1) + " min"
-                   : args->out + ": stopped after step " + std::to_string(r.steps) +
-                         " (checkpoint written; --resume continues)");
+    std::string across;
+    if (r.ranks > 1 && r.step_s > 0) {
+      // What the network cost (docs/internals/train.md): per step, this rank's reduced bytes
+      // and the time spent in the reduction's calls.
+      across = ", " + std::to_string(r.ranks) + " ranks: " + fsd::fixed(r.reduced_bytes / 1e6, 2) +
+               " MB reduced a step, " + fsd::fixed(r.reduce_s * 1e3, 2) + " of " +
+               fsd::fixed(r.step_s * 1e3, 1) + " ms a step in the reduction";
+    }
+    fsd::tools::printLine(r.finished
+                              ? where + ": " + std::to_string(r.steps) + " steps, final loss " +
+                                    fsd::fixed(r.final_loss, 4) + ", " + fsd::fixed(secs / 60, 1) +
+                                    " min" + across
+                              : args->out + ": stopped after step " + std::to_string(r.steps) +
+                                    " (checkpoint written; --resume continues)" + across);
   });
 }
 

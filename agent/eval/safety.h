@@ -83,6 +83,12 @@ struct SafetyReport {
 
 // Checks every input (worlds, families, data files, policy and model, faults, budgets, the
 // output folder) before any flight: fsd::Error with one line, nothing written.
+//
+// Under mpirun (core/cluster.h) every rank calls it alike: the generation and the flights are
+// split across the ranks (each on its `threads`), rank 0 gathers them, flies the dumps and
+// writes the folder (the same bytes as one process, timing.jsonl aside), and every rank
+// returns rank 0's report. A failure on any rank is every rank's (cluster::AgreedError, the
+// lowest failing episode named with its rank).
 SafetyReport runSafety(const SafetyConfig& config,
                        const std::function<void(const SafetyProgress&)>& progress = {});
 

@@ -7,6 +7,7 @@
 
 #include "agent/train/frames.h"
 #include "agent/train/train_loop.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/json_reader.h"
 #include "core/random.h"
@@ -86,7 +87,13 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
   const std::string configFile = join(run, "train_config.json");
   const std::string ckptFile = join(run, "checkpoint.safetensors");
   const std::string modelFile = join(run, "model.safetensors");
-  checkRunFolder(run, configText, options.resume);
+  const StageConfig& sc = config.stage1;
+  const bool learns = bc.kind != Kind::Random && sc.steps > 0;
+  // Under mpirun -n R each rank takes its share of every batch (train_loop.h); rank 0 alone
+  // checks and writes the run folder and reads its checkpoint, for every rank.
+  if (learns) checkBatchSplits(sc.episodes, "/stage1/episodes");
+  onRoot([&] { checkRunFolder(run, configText, options.resume); });
+  std::optional<nn::SafetensorsData> saved = readCheckpointEverywhere(ckptFile, options.resume);
 
   const int E = config.episodes > 0 ? std::min<int>(config.episodes, int(data.episodes.size()))
                                     : int(data.episodes.size());
@@ -98,28 +105,29 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
   };
 
   BaselineModel m = BaselineModel::initialized(bc, data.vocab, config.seed);
-  std::optional<nn::SafetensorsData> saved;
   Checkpoint ck;
-  if (options.resume && fs::is_regular_file(ckptFile)) {
-    saved = nn::readSafetensors(ckptFile);
-    if (saved->metadata["fsdvln"] != kCheckpointSchema)
-      throw Error(ckptFile + ": not a training checkpoint (" + kCheckpointSchema + ")");
-    ck.step = metaInt(*saved, "step", ckptFile);
-    ck.normalization = fast::parseNormalization(saved->metadata["normalization"], ckptFile);
-  } else {
-    TrainData subset;
-    subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
-    ck.normalization = fitNormalization(
-        subset, "train split" + (options.data_label.empty() ? "" : " of " + options.data_label) +
-                    ", " + std::to_string(E) + " episodes");
-  }
-  m.normalization = ck.normalization;
-  const StageConfig& sc = config.stage1;
-  const bool learns = bc.kind != Kind::Random && sc.steps > 0;
   const int S = bc.imageSize();
-  if (learns) checkFramesFit(data, episodeSet, S);
-  if (!options.resume) createRunFolder(run, configText);
-  LossLog log(join(run, "loss.csv"), options.resume, 1, ck.step);
+  onEveryRank([&] {
+    if (saved) {
+      if (saved->metadata["fsdvln"] != kCheckpointSchema)
+        throw Error(ckptFile + ": not a training checkpoint (" + kCheckpointSchema + ")");
+      ck.step = metaInt(*saved, "step", ckptFile);
+      ck.normalization = fast::parseNormalization(saved->metadata["normalization"], ckptFile);
+    } else {
+      TrainData subset;
+      subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
+      ck.normalization = fitNormalization(
+          subset, "train split" + (options.data_label.empty() ? "" : " of " + options.data_label) +
+                      ", " + std::to_string(E) + " episodes");
+    }
+    m.normalization = ck.normalization;
+    if (learns) checkFramesFit(data, episodeSet, S);
+  });
+  std::optional<LossLog> log;
+  onRoot([&] {
+    if (!options.resume) createRunFolder(run, configText);
+    log.emplace(join(run, "loss.csv"), options.resume, 1, ck.step);
+  });
 
   BaselineTrainResult result;
   if (bc.kind == Kind::Random) {
@@ -137,10 +145,13 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
   if (learns) {
     worlds::CameraConfig camera;
     camera.width = camera.height = S;
+    // Each rank renders its share of the episodes and receives the others'.
     const FrameStore frames = FrameStore::render(
-        data, episodeSet, camera, std::max(1, options.threads), [&](long long d, long long t) {
+        data, episodeSet, camera, std::max(1, options.threads),
+        [&](long long d, long long t) {
           report({"frames", d, t, 0, 0});
-        });
+        },
+        true);
     const int threads = std::max(1, options.threads);
     const nn::ParamList<float> params = m.params();
     nn::AdamW<float>::Config ac;
@@ -154,11 +165,15 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
     const std::uint64_t stageSeed = mixSeed(config.seed, 1);
     std::vector<std::vector<float>> groupGrads(std::size_t(sc.episodes));
     std::vector<double> groupLosses(std::size_t(sc.episodes));
+    const GroupRange mine = groupShare(sc.episodes);
+    GradientSum gradientSum(params);
+    const int start = step;
     double windowLoss = 0;
     int windowSteps = 0;
     long long windowSamples = 0, runSamples = 0;
     auto windowStart = Clock::now();
     const auto runStart = Clock::now();
+    const unsigned long long bytesBefore = cluster::bytesReduced();
     for (; step < sc.steps; ++step) {
       const double lr = nn::warmupCosineLr(step, sc.warmup, sc.steps, sc.lr, sc.min_lr);
       const auto refs = drawBatch(data, episodeSet, config, sc.episodes, recurrent ? 1 : sc.samples,
@@ -186,7 +201,8 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
       }
       norm = std::max(norm, 1e-9);
       std::vector<bool> synced(replicas.size(), false);
-      forGroups(sc.episodes, threads, [&](int g, int w) {
+      forGroups(mine.count(), threads, [&](int j, int w) {
+        const int g = mine.begin + j;
         BaselineModel& rep = *replicas[std::size_t(w)];
         const nn::ParamList<float> rp = rep.params();
         if (!synced[std::size_t(w)]) {
@@ -222,18 +238,18 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
         }
         gradsTo(rp, groupGrads[std::size_t(g)]);
       });
-      nn::zeroGrad(params);
       double loss = 0;
       long long samples = 0;
-      for (int g = 0; g < sc.episodes; ++g) {
-        addGrads(groupGrads[std::size_t(g)], params);
-        loss += groupLosses[std::size_t(g)];
-        samples += (long long)groups[std::size_t(g)].ts.size();
-      }
+      for (int g = mine.begin; g < mine.end; ++g) loss += groupLosses[std::size_t(g)];
+      for (int g = 0; g < sc.episodes; ++g) samples += (long long)groups[std::size_t(g)].ts.size();
+      // Summed across the ranks, the loss with the gradient.
+      gradientSum.sum(groupGrads, mine, &loss, 1, {});
       loss /= norm;
+      // The same sum on every rank: every rank stops with it, said once.
       if (!std::isfinite(loss))
-        throw Error("step " + std::to_string(step + 1) + ": the loss is not finite (" +
-                    fixed(loss, 6) + "); lower the learning rate");
+        throw cluster::AgreedError("step " + std::to_string(step + 1) +
+                                   ": the loss is not finite (" + fixed(loss, 6) +
+                                   "); lower the learning rate");
       const double gnorm = nn::clipGradNorm(params, sc.clip);
       adam.step(lr);
       windowLoss += loss;
@@ -244,7 +260,8 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
       if (done % config.log_every == 0 || done == sc.steps) {
         const double secs = std::chrono::duration<double>(Clock::now() - windowStart).count();
         lastLoss = windowLoss / windowSteps;
-        log.row(1, done, lastLoss, lr, gnorm, secs > 0 ? double(windowSamples) / secs : 0);
+        if (log)
+          log->row(1, done, lastLoss, lr, gnorm, secs > 0 ? double(windowSamples) / secs : 0);
         const double total = std::chrono::duration<double>(Clock::now() - runStart).count();
         report({"stage 1", done, sc.steps, lastLoss, total > 0 ? double(runSamples) / total : 0});
         windowLoss = 0;
@@ -257,7 +274,15 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
         Checkpoint c = ck;
         c.stage = 1;
         c.step = done;
-        saveCheckpoint(ckptFile, c, params, &adam, configText);
+        onRoot([&] { saveCheckpoint(ckptFile, c, params, &adam, configText); });
+        checkSameWeights(params, "step " + std::to_string(done));
+      }
+      if (stopNow || done == sc.steps) {
+        result.ranks = cluster::size();
+        const double secs = std::chrono::duration<double>(Clock::now() - runStart).count();
+        result.step_s = secs / double(done - start);
+        result.reduce_s = gradientSum.reduceSeconds() / double(done - start);
+        result.reduced_bytes = double(cluster::bytesReduced() - bytesBefore) / double(done - start);
       }
       if (stopNow && done < sc.steps) {
         result.steps = done;
@@ -267,8 +292,10 @@ BaselineTrainResult trainBaseline(const TrainData& data, const TrainConfig& conf
     }
   }
   m.provenance = provenanceOf(data, config, options, E, configText, configFile);
-  m.save(modelFile);
-  fs::remove(ckptFile);
+  onRoot([&] {
+    m.save(modelFile);
+    fs::remove(ckptFile);
+  });
   result.steps = learns ? sc.steps : 0;
   result.final_loss = lastLoss;
   result.finished = true;
@@ -287,7 +314,8 @@ TrainerFn baselineTrainer(Kind kind) {
           (config.baseline ? std::string("\"") + baselines::toString(config.baseline->kind) + "\""
                            : std::string("no baseline (an fsd config)")));
     const BaselineTrainResult r = trainBaseline(data, config, options);
-    return TrainOutcome{r.steps, r.final_loss, r.finished};
+    return TrainOutcome{r.steps,  r.final_loss, r.finished,     r.ranks,
+                        r.step_s, r.reduce_s,   r.reduced_bytes};
   };
 }
 

@@ -23,6 +23,8 @@ struct BaselineTrainResult {
   int steps = 0;
   double final_loss = 0;
   bool finished = false;
+  int ranks = 1;  // the figures of TrainResult (trainer.h)
+  double step_s = 0, reduce_s = 0, reduced_bytes = 0;
 };
 
 // config.baseline must be set. The run folder as trainModel's: train_config.json, loss.csv,

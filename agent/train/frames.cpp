@@ -2,10 +2,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdlib>
 #include <memory>
 #include <opencv2/core.hpp>
 
+#include "agent/train/train_loop.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/text.h"
@@ -14,21 +18,39 @@
 
 namespace fsd::agent::train {
 
+namespace {
+
+// The ranks of this job on this machine, each holding every frame (OpenMPI's launcher says how
+// many; 1 when not distributed or not told).
+int ranksHere() {
+  if (!cluster::distributed()) return 1;
+  const char* v = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  const int n = v ? std::atoi(v) : 1;
+  return std::max(1, n);
+}
+
+}  // namespace
+
 void checkFramesFit(const TrainData& data, const std::vector<int>& episodes, int size) {
   long long waypoints = 0;
   for (int e : episodes) waypoints += data.episodes[std::size_t(e)].length();
-  const double need = double(waypoints) * 3.0 * size * size;
+  const int ranks = ranksHere();
+  const double need = double(waypoints) * 3.0 * size * size * ranks;
   const double have = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGE_SIZE));
   if (have > 0 && need > 0.8 * have)
-    throw Error("train config: /episodes: the frames of " + std::to_string(waypoints) +
-                " waypoints at " + std::to_string(size) + " x " + std::to_string(size) + " need " +
-                fixed(need / 1e9, 1) + " GB, more than 80 % of this machine's " +
-                fixed(have / 1e9, 1) + " GB; train on fewer episodes");
+    throw Error(
+        "train config: /episodes: the frames of " + std::to_string(waypoints) + " waypoints at " +
+        std::to_string(size) + " x " + std::to_string(size) + " need " + fixed(need / 1e9, 1) +
+        " GB" +
+        (ranks > 1 ? " (" + std::to_string(ranks) + " ranks on this machine, a copy each)" : "") +
+        ", more than 80 % of this machine's " + fixed(have / 1e9, 1) +
+        " GB; train on fewer episodes");
 }
 
 FrameStore FrameStore::render(const TrainData& data, const std::vector<int>& episodes,
                               const worlds::CameraConfig& cameraConfig, int threads,
-                              const std::function<void(long long, long long)>& progress) {
+                              const std::function<void(long long, long long)>& progress,
+                              bool acrossRanks) {
   FrameStore s;
   s.size_ = cameraConfig.width;
   const std::size_t frameBytes = std::size_t(3) * std::size_t(s.size_) * std::size_t(s.size_);
@@ -48,15 +70,24 @@ FrameStore FrameStore::render(const TrainData& data, const std::vector<int>& epi
     cv::Mat rgb;
   };
   std::vector<WorkerGl> gl(std::size_t(std::max(1, threads)));
+  // The indices of `episodes` this process renders.
+  const bool shared = acrossRanks && cluster::distributed();
+  const std::vector<long long> share =
+      cluster::shareOf(static_cast<long long>(episodes.size()), shared ? cluster::rank() : 0,
+                       shared ? cluster::size() : 1);
+  long long shareFrames = 0;
+  for (long long i : share)
+    shareFrames += data.episodes[std::size_t(episodes[std::size_t(i)])].length();
   std::atomic<long long> done{0};
   ParallelOptions po;
   po.threads = threads;
-  if (progress) po.progress = [&](long long, long long) { progress(done, s.frames_); };
+  if (progress) po.progress = [&](long long, long long) { progress(done, shareFrames); };
   po.worker_done = [&](int w) {
     gl[std::size_t(w)].renderers.clear();
     gl[std::size_t(w)].context.reset();
   };
-  parallelEpisodes(static_cast<long long>(episodes.size()), po, [&](int w, long long i) {
+  parallelEpisodes(static_cast<long long>(share.size()), po, [&](int w, long long j) {
+    const long long i = share[std::size_t(j)];
     WorkerGl& g = gl[std::size_t(w)];
     if (!g.context) {
       g.context = render::GlContext::create();
@@ -77,7 +108,19 @@ FrameStore FrameStore::render(const TrainData& data, const std::vector<int>& epi
     }
     done += ep.length();
   });
-  if (progress) progress(s.frames_, s.frames_);
+  if (shared) {
+    shareItems(
+        static_cast<long long>(episodes.size()),
+        [&](long long i) {
+          return frameBytes *
+                 std::size_t(data.episodes[std::size_t(episodes[std::size_t(i)])].length());
+        },
+        [&](long long i) {
+          return reinterpret_cast<char*>(s.pixels_.data() +
+                                         s.offset_[std::size_t(episodes[std::size_t(i)])]);
+        });
+  }
+  if (progress) progress(shareFrames, shareFrames);
   return s;
 }
 

@@ -22,9 +22,12 @@ class FrameStore {
   // Renders every waypoint of `episodes` (indices into data.episodes) through `camera` (the
   // policy's camera: the model's input size) on `threads` threads; progress(done, total) is
   // called from the calling thread. The bytes do not depend on the thread count.
+  // `acrossRanks` (a collective under mpirun -n R): each rank renders the episodes i % R == r
+  // of the list and receives the others' (progress counts this rank's share).
   static FrameStore render(const TrainData& data, const std::vector<int>& episodes,
                            const worlds::CameraConfig& camera, int threads,
-                           const std::function<void(long long, long long)>& progress = {});
+                           const std::function<void(long long, long long)>& progress = {},
+                           bool acrossRanks = false);
 
   bool has(int episode) const;
   // Waypoint t of an episode as a frame view (RGB rows, the layout the policy receives).

@@ -20,6 +20,7 @@
 #include "agent/train/baseline_trainer.h"
 #include "agent/train/frames.h"
 #include "agent/train/train_loop.h"
+#include "core/cluster.h"
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
@@ -103,10 +104,17 @@ double groupLoss(const Mat<float>& pred, const GroupBatch& g, double norm, Mat<f
   return loss;
 }
 
-double maskCount(const std::vector<GroupBatch>& groups) {
+// The batch's mask count (the entries of its target chunks before the stop) from the draw
+// alone, so that each rank knows it for groups it does not make: the entries whose weight
+// makeGroup sets above 0 (w_t >= 1 there).
+double maskCount(const TrainData& data, const std::vector<std::vector<SampleRef>>& refs,
+                 int horizon) {
   double n = 0;
-  for (const GroupBatch& g : groups)
-    for (Eigen::Index c = 0; c < g.weight.cols(); ++c) n += g.weight(0, c) > 0 ? 1 : 0;
+  for (const std::vector<SampleRef>& group : refs)
+    for (const SampleRef& r : group) {
+      const int L = data.episodes[std::size_t(r.episode)].length();
+      for (int h = 0; h < horizon; ++h) n += r.t + h < L ? 1 : 0;
+    }
   return std::max(n, 1.0);
 }
 
@@ -161,55 +169,64 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   const std::string modelFile = join(run, "model.safetensors");
   slow::checkConfig(config.model.slow, "train config: /model/slow");
   fast::checkConfig(config.model.fast, "train config: /model/fast");
+  // Under mpirun -n R each rank takes its share of every batch (train_loop.h).
+  if (config.stage1.steps > 0) checkBatchSplits(config.stage1.episodes, "/stage1/episodes");
+  if (config.stage2.steps > 0) checkBatchSplits(config.stage2.episodes, "/stage2/episodes");
 
-  checkRunFolder(run, configText, options.resume);
+  // The run folder is rank 0's: it checks it and reads the checkpoint, for every rank.
+  onRoot([&] { checkRunFolder(run, configText, options.resume); });
+  std::optional<nn::SafetensorsData> saved = readCheckpointEverywhere(ckptFile, options.resume);
 
   const int E = config.episodes > 0 ? std::min<int>(config.episodes, int(data.episodes.size()))
                                     : int(data.episodes.size());
   std::vector<int> episodeSet(static_cast<std::size_t>(E));
   std::iota(episodeSet.begin(), episodeSet.end(), 0);
 
-  model::FsdModel m = config.init.empty()
-                          ? model::FsdModel::initialized(config.model, data.vocab, config.seed)
-                          : model::FsdModel::load(config.init);
-  if (!config.init.empty()) {
-    if (model::configToJson(m.config()) != model::configToJson(config.model))
-      throw Error("train config: /model: differs from the config of " + config.init +
-                  " (a run from --init trains that model's sizes)");
-    m.checkVocabulary(data.vocab, config.init, "the train data");
-  }
+  std::optional<model::FsdModel> made;
   Checkpoint ck;
-  std::optional<nn::SafetensorsData> saved;
-  if (options.resume && fs::is_regular_file(ckptFile)) {
-    saved = nn::readSafetensors(ckptFile);
-    if (saved->metadata["fsdvln"] != kCheckpointSchema)
-      throw Error(ckptFile + ": not a training checkpoint (" + kCheckpointSchema + ")");
-    ck.stage = metaInt(*saved, "stage", ckptFile);
-    ck.step = metaInt(*saved, "step", ckptFile);
-    ck.normalization = fast::parseNormalization(saved->metadata["normalization"], ckptFile);
-  } else {
-    TrainData subset;
-    // Statistics of the episodes trained on only.
-    const TrainData* stats = &data;
-    if (E < int(data.episodes.size())) {
-      subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
-      stats = &subset;
-    }
-    const std::string source = "train split" +
-                               (options.data_label.empty() ? "" : " of " + options.data_label) +
-                               ", " + std::to_string(E) + " episodes";
-    // A model to start from keeps the statistics its weights were trained with.
-    ck.normalization = config.init.empty() ? fitNormalization(*stats, source) : m.normalization;
-  }
-  m.normalization = ck.normalization;
   worlds::CameraConfig camera;
   camera.width = camera.height = config.model.slow.image_size;
-  const bool needFrames =
-      (ck.stage == 1 && config.stage1.steps > 0) || (ck.stage <= 2 && config.stage2.steps > 0);
-  if (needFrames) {
-    checkFramesFit(data, episodeSet, camera.width);
-  }
-  if (!options.resume) createRunFolder(run, configText);
+  bool needFrames = false;
+  // Every rank makes the same model (and fails alike: one report, cluster::agree).
+  onEveryRank([&] {
+    made.emplace(config.init.empty()
+                     ? model::FsdModel::initialized(config.model, data.vocab, config.seed)
+                     : model::FsdModel::load(config.init));
+    model::FsdModel& m = *made;
+    if (!config.init.empty()) {
+      if (model::configToJson(m.config()) != model::configToJson(config.model))
+        throw Error("train config: /model: differs from the config of " + config.init +
+                    " (a run from --init trains that model's sizes)");
+      m.checkVocabulary(data.vocab, config.init, "the train data");
+    }
+    if (saved) {
+      if (saved->metadata["fsdvln"] != kCheckpointSchema)
+        throw Error(ckptFile + ": not a training checkpoint (" + kCheckpointSchema + ")");
+      ck.stage = metaInt(*saved, "stage", ckptFile);
+      ck.step = metaInt(*saved, "step", ckptFile);
+      ck.normalization = fast::parseNormalization(saved->metadata["normalization"], ckptFile);
+    } else {
+      TrainData subset;
+      // Statistics of the episodes trained on only.
+      const TrainData* stats = &data;
+      if (E < int(data.episodes.size())) {
+        subset.episodes.assign(data.episodes.begin(), data.episodes.begin() + E);
+        stats = &subset;
+      }
+      const std::string source = "train split" +
+                                 (options.data_label.empty() ? "" : " of " + options.data_label) +
+                                 ", " + std::to_string(E) + " episodes";
+      // A model to start from keeps the statistics its weights were trained with.
+      ck.normalization = config.init.empty() ? fitNormalization(*stats, source) : m.normalization;
+    }
+    m.normalization = ck.normalization;
+    needFrames =
+        (ck.stage == 1 && config.stage1.steps > 0) || (ck.stage <= 2 && config.stage2.steps > 0);
+    if (needFrames) {
+      checkFramesFit(data, episodeSet, camera.width);
+    }
+  });
+  model::FsdModel& m = *made;
 
   const model::Config& mc = config.model;
   const int threads = std::max(1, options.threads);
@@ -222,14 +239,26 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     globalStep = steps1 + ck.step;
   else
     globalStep = ck.step;
-  LossLog log(join(run, "loss.csv"), options.resume, ck.stage, globalStep);
+  // Only rank 0 writes the run folder (loss.csv, checkpoints, the model).
+  std::optional<LossLog> log;
+  onRoot([&] {
+    if (!options.resume) createRunFolder(run, configText);
+    log.emplace(join(run, "loss.csv"), options.resume, ck.stage, globalStep);
+  });
   double lastLoss = 0;
+  double reduceSeconds = 0, trainSeconds = 0;  // for the figures of a run across ranks
+  long long reduceSteps = 0, trainableFloats[3] = {0, 0, 0};
+  const unsigned long long bytesBefore = cluster::bytesReduced();
 
   FrameStore frames;
   if (needFrames) {
-    frames = FrameStore::render(data, episodeSet, camera, threads, [&](long long d, long long t) {
-      report({"frames", d, t, 0, 0});
-    });
+    // Each rank renders its share of the episodes and receives the others'.
+    frames = FrameStore::render(
+        data, episodeSet, camera, threads,
+        [&](long long d, long long t) {
+          report({"frames", d, t, 0, 0});
+        },
+        true);
   }
 
   // params: what the optimiser trains; saveList: what a checkpoint holds (the whole network,
@@ -251,22 +280,46 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     std::vector<std::vector<float>> groupGrads(std::size_t(sc.episodes));
     std::vector<double> groupLosses(std::size_t(sc.episodes));
     const std::uint64_t stageSeed = mixSeed(config.seed, std::uint64_t(stage));
+    // This rank's groups of every batch; the gradient summed over them and across the ranks.
+    const GroupRange mine = groupShare(sc.episodes);
+    GradientSum gradientSum(params);
+    trainableFloats[stage] = gradientSum.trainableFloats();
+    // A step's inputs: the whole batch's draw and mask count, this rank's groups made (every
+    // draw a function of seed, stage, step and group, so the split changes none).
+    struct Batch {
+      std::vector<GroupBatch> groups;
+      double norm = 1;
+    };
+    auto makeBatch = [&](int step) {
+      Batch b;
+      const auto refs =
+          drawBatch(data, episodeSet, config, sc.episodes, sc.samples, stageSeed, step);
+      b.groups.resize(std::size_t(sc.episodes));
+      for (int g = mine.begin; g < mine.end; ++g)
+        b.groups[std::size_t(g)] =
+            makeGroup(data, refs[std::size_t(g)], config, m.normalization,
+                      mixSeed(mixSeed(stageSeed, std::uint64_t(step)), 1000 + g), stage == 1);
+      b.norm = maskCount(data, refs, mc.fast.horizon);
+      return b;
+    };
+    std::optional<Batch> next;
     double windowLoss = 0;
     int windowSteps = 0;
     auto windowStart = Clock::now();
     const auto stageStart = Clock::now();
+    auto account = [&](int done) {
+      reduceSeconds += gradientSum.reduceSeconds();
+      reduceSteps += done - start;
+      trainSeconds += std::chrono::duration<double>(Clock::now() - stageStart).count();
+    };
     for (int step = start; step < sc.steps; ++step) {
       const double lr = nn::warmupCosineLr(step, sc.warmup, sc.steps, sc.lr, sc.min_lr);
-      const auto refs =
-          drawBatch(data, episodeSet, config, sc.episodes, sc.samples, stageSeed, step);
-      std::vector<GroupBatch> groups;
-      for (int g = 0; g < sc.episodes; ++g)
-        groups.push_back(makeGroup(data, refs[std::size_t(g)], config, m.normalization,
-                                   mixSeed(mixSeed(stageSeed, std::uint64_t(step)), 1000 + g),
-                                   stage == 1));
-      const double norm = maskCount(groups);
+      const Batch batch = next ? std::move(*next) : makeBatch(step);
+      next.reset();
+      const double norm = batch.norm;
       std::vector<bool> synced(replicas.size(), false);
-      forGroups(sc.episodes, threads, [&](int g, int w) {
+      forGroups(mine.count(), threads, [&](int j, int w) {
+        const auto g = std::size_t(mine.begin + j);
         auto& rep = *replicas[std::size_t(w)];
         const nn::ParamList<float> rp = replicaParams(rep);
         if (!synced[std::size_t(w)]) {
@@ -274,19 +327,22 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
           synced[std::size_t(w)] = true;
         }
         nn::zeroGrad(rp);
-        groupLosses[std::size_t(g)] = forwardBackward(rep, groups[std::size_t(g)], norm);
-        gradsTo(rp, groupGrads[std::size_t(g)]);
+        groupLosses[g] = forwardBackward(rep, batch.groups[g], norm);
+        gradsTo(rp, groupGrads[g]);
       });
-      nn::zeroGrad(params);
       double loss = 0;
-      for (int g = 0; g < sc.episodes; ++g) {
-        addGrads(groupGrads[std::size_t(g)], params);
-        loss += groupLosses[std::size_t(g)];
-      }
+      for (int g = mine.begin; g < mine.end; ++g) loss += groupLosses[std::size_t(g)];
+      // Summed across the ranks, the loss with the gradient; the next step's batch is drawn
+      // and made while the network carries them.
+      gradientSum.sum(groupGrads, mine, &loss, 1, [&] {
+        if (cluster::distributed() && step + 1 < sc.steps) next = makeBatch(step + 1);
+      });
       loss /= norm;
+      // The same sum on every rank: every rank stops with it, said once.
       if (!std::isfinite(loss))
-        throw Error("stage " + std::to_string(stage) + " step " + std::to_string(step + 1) +
-                    ": the loss is not finite (" + fixed(loss, 6) + "); lower the learning rate");
+        throw cluster::AgreedError("stage " + std::to_string(stage) + " step " +
+                                   std::to_string(step + 1) + ": the loss is not finite (" +
+                                   fixed(loss, 6) + "); lower the learning rate");
       const double gnorm = nn::clipGradNorm(params, sc.clip);
       adam.step(lr);
       ++globalStep;
@@ -297,7 +353,7 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
         const double secs = std::chrono::duration<double>(Clock::now() - windowStart).count();
         const double rate = secs > 0 ? windowSteps * sc.batchSamples() / secs : 0;
         lastLoss = windowLoss / windowSteps;
-        log.row(stage, globalStep, lastLoss, lr, gnorm, rate);
+        if (log) log->row(stage, globalStep, lastLoss, lr, gnorm, rate);
         const double total = std::chrono::duration<double>(Clock::now() - stageStart).count();
         report({"stage " + std::to_string(stage), done, sc.steps, lastLoss,
                 total > 0 ? (done - start) * sc.batchSamples() / total : 0});
@@ -310,18 +366,25 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
         Checkpoint c = ck;
         c.stage = stage;
         c.step = done;
-        if (done == sc.steps) {
-          // The stage boundary: the next stage starts with a fresh optimiser.
-          c.stage = stage + 1;
-          c.step = 0;
-          saveCheckpoint(ckptFile, c, m.net.params(), nullptr, configText);
-        } else {
-          saveCheckpoint(ckptFile, c, saveList, &adam, configText);
-        }
+        onRoot([&] {
+          if (done == sc.steps) {
+            // The stage boundary: the next stage starts with a fresh optimiser.
+            c.stage = stage + 1;
+            c.step = 0;
+            saveCheckpoint(ckptFile, c, m.net.params(), nullptr, configText);
+          } else {
+            saveCheckpoint(ckptFile, c, saveList, &adam, configText);
+          }
+        });
+        checkSameWeights(saveList,
+                         "stage " + std::to_string(stage) + " step " + std::to_string(done));
       }
-      if (stopNow && done < sc.steps) return false;
-      if (stopNow) return false;
+      if (stopNow) {
+        account(done);
+        return false;
+      }
     }
+    account(sc.steps);
     return true;
   };
 
@@ -408,14 +471,17 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     if (config.stage2_lora) nn::freezeAllButLora(fastParams);
 
     // VL_sf of every waypoint, once: the slow system's inference path, which training's
-    // forward pass matches to float rounding.
+    // forward pass matches to float rounding. Each rank computes its share of the episodes
+    // (i % R == r) and receives the others'.
     const int D = mc.slow.dim, M = mc.slow.queries;
     std::vector<Mat<float>> vlsf(data.episodes.size());
+    const std::vector<long long> share = cluster::shareOf(E, cluster::rank(), cluster::size());
+    const auto shareSize = static_cast<long long>(share.size());
     ParallelOptions po;
     po.threads = threads;
-    po.progress = [&](long long done, long long) { report({"vlsf", done, E, 0, 0}); };
-    parallelEpisodes(E, po, [&](int, long long i) {
-      const int e = episodeSet[std::size_t(i)];
+    po.progress = [&](long long done, long long) { report({"vlsf", done, shareSize, 0, 0}); };
+    parallelEpisodes(shareSize, po, [&](int, long long j) {
+      const int e = episodeSet[std::size_t(share[std::size_t(j)])];
       const EpisodeSamples& ep = data.episodes[std::size_t(e)];
       const slow::TextCache<float> text = m.net.slow.encodeText(ep.tokens);
       Mat<float> out(D, M * ep.length());
@@ -423,7 +489,19 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
         out.middleCols(t * M, M) = m.net.slow.encodeFrame(text, frames.frame(e, t));
       vlsf[std::size_t(e)] = std::move(out);
     });
-    report({"vlsf", E, E, 0, 0});
+    if (cluster::distributed()) {
+      auto cache = [&](long long i) -> Mat<float>& {
+        return vlsf[std::size_t(episodeSet[std::size_t(i)])];
+      };
+      for (long long i = 0; i < E; ++i) {
+        const int L = data.episodes[std::size_t(episodeSet[std::size_t(i)])].length();
+        if (i % cluster::size() != cluster::rank()) cache(i).resize(D, M * L);
+      }
+      shareItems(
+          E, [&](long long i) { return sizeof(float) * std::size_t(cache(i).size()); },
+          [&](long long i) { return reinterpret_cast<char*>(cache(i).data()); });
+    }
+    report({"vlsf", shareSize, shareSize, 0, 0});
     frames = FrameStore();  // the frames are no longer needed: free their memory
 
     std::vector<std::unique_ptr<fast::FastSystem<float>>> replicas;
@@ -463,6 +541,14 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
   result.steps = globalStep;
   result.final_loss = lastLoss;
   result.finished = finished && ck.stage == 3;
+  result.ranks = cluster::size();
+  result.stage1_floats = trainableFloats[1];
+  result.stage2_floats = trainableFloats[2];
+  if (reduceSteps > 0) {
+    result.step_s = trainSeconds / double(reduceSteps);
+    result.reduce_s = reduceSeconds / double(reduceSteps);
+    result.reduced_bytes = double(cluster::bytesReduced() - bytesBefore) / double(reduceSteps);
+  }
   if (result.finished) {
     json::Json prov = json::Json::object();
     prov["made_by"] = "fsdvln train";
@@ -487,9 +573,12 @@ TrainResult trainModel(const TrainData& data, const TrainConfig& config,
     }
     prov["train_config"] = json::parse(configText, configFile);
     m.provenance = prov.dump();
+  }
+  onRoot([&] {
+    if (!result.finished) return;
     m.save(modelFile);
     fs::remove(ckptFile);
-  }
+  });
   result.model = m;
   return result;
 }
@@ -536,7 +625,8 @@ const bool kFsdTrainer = registerTrainer(
         throw Error(std::string("train config: /baseline: the config of baseline '") +
                     baselines::toString(config.baseline->kind) + "', not of fsd");
       const TrainResult r = trainModel(data, config, options);
-      return TrainOutcome{r.steps, r.final_loss, r.finished};
+      return TrainOutcome{r.steps,  r.final_loss, r.finished,     r.ranks,
+                          r.step_s, r.reduce_s,   r.reduced_bytes};
     });
 const bool kBaselineTrainers = registerBaselineTrainers();
 }  // namespace

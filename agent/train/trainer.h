@@ -6,7 +6,10 @@
 // The loss is TW-MSE (or plain MSE) on the predicted clean chunk of the diffusion model,
 // AdamW with warm-up + cosine and gradient clipping; a batch is split by episode over worker
 // threads, each with its own replica of the network, and the per-episode gradients are summed
-// in episode order, so the weights are the same bytes with any thread count.
+// in episode order, so the weights are the same bytes with any thread count. Under
+// `mpirun -n R` each rank takes its share of every batch's groups and the gradients are summed
+// across the ranks before the step every rank takes alike (train_loop.h); rank 0 alone writes
+// the run folder. The loss curve is then the single process's to float rounding.
 //
 // The run folder: train_config.json, loss.csv, checkpoint.safetensors (atomic, with the
 // optimiser's moments; the random draws are a function of seed and step), model.safetensors
@@ -48,6 +51,13 @@ struct TrainResult {
   int steps = 0;          // optimiser steps of both stages
   double final_loss = 0;  // the mean loss of the last logged interval
   bool finished = false;  // false when stop_after cut the run short
+  // Across the ranks of mpirun (1 rank: a plain run): the trainable floats each stage's
+  // gradient holds (its reduction sends 4 bytes each), and per optimiser step of this run the
+  // wall time, the part of it spent in the reduction's calls (what did not overlap) and the
+  // bytes this rank reduced (cluster::bytesReduced; 0 with one rank).
+  int ranks = 1;
+  long long stage1_floats = 0, stage2_floats = 0;
+  double step_s = 0, reduce_s = 0, reduced_bytes = 0;
 };
 
 // Trains on `data`, writing the run folder. A fresh run refuses an existing folder; a resumed
@@ -64,6 +74,8 @@ struct TrainOutcome {
   int steps = 0;
   double final_loss = 0;
   bool finished = false;
+  int ranks = 1;  // the figures of TrainResult
+  double step_s = 0, reduce_s = 0, reduced_bytes = 0;
 };
 
 // Trainable policies by name, as the runtime registers policies: `fsdvln train --model NAME`
