@@ -135,8 +135,10 @@ TEST_CASE(
   const std::string worlds = path("ds/worlds");
   std::ofstream(worlds + "/huge.json")
       << R"({"schema": "fsdvln.world/1", "buildings": [)"
-      << R"({"id": "sw", "shape": "box", "center": [-15000, -15000], "size": [20, 20], "height": 40},)"
-      << R"({"id": "ne", "shape": "box", "center": [15000, 15000], "size": [20, 20], "height": 40}]})";
+      << R"({"id": "sw", "shape": "box", "center": [-15000, -15000], "size": [20, 20], )"
+      << R"("height": 40},)"
+      << R"({"id": "ne", "shape": "box", "center": [15000, 15000], "size": [20, 20], )"
+      << R"("height": 40}]})";
   {
     std::istringstream in(slurp(path("ds/train.jsonl")));
     std::ofstream fail(path("ds/fail.jsonl"));
