@@ -83,6 +83,10 @@ bool builtIn() {
 void init(int* argc, char*** argv) {
 #ifdef FSDVLN_HAVE_MPI
   if (gInitialised || !launched()) return;
+  // A rank waiting in a collective yields its core instead of spinning on it (OpenMPI's default
+  // is to poll at full speed): ranks share cores with their own worker threads, and with each
+  // other when oversubscribed. A value the user set is kept.
+  setenv("OMPI_MCA_mpi_yield_when_idle", "1", 0);
   int provided = 0;
   // Only the main thread calls MPI; worker threads never do.
   if (MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) return;
