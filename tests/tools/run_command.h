@@ -7,7 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "support/support.h"
@@ -72,6 +75,20 @@ inline std::string makeDemoDatasetAndModel(const std::filesystem::path& dir) {
                               (dir / "m.safetensors").string() + " --seed 5");
   if (init.exit_code != 0) return "model init: " + init.err;
   return "";
+}
+
+// A test file's scratch folder: the demo data set and model (makeDemoDatasetAndModel) in a
+// folder of its own per `name`, made on first use and kept for the test executable's run.
+inline const std::filesystem::path& demoScratch(const std::string& name) {
+  static std::map<std::string, std::unique_ptr<TempDir>> folders;
+  std::unique_ptr<TempDir>& folder = folders[name];
+  if (!folder) {
+    auto made = std::make_unique<TempDir>(name);
+    const std::string failed = makeDemoDatasetAndModel(made->path());
+    if (!failed.empty()) throw std::runtime_error(failed);
+    folder = std::move(made);
+  }
+  return folder->path();
 }
 
 }  // namespace fsd::test

@@ -26,12 +26,7 @@ namespace {
 
 // A data set of the demo world (0.3 s) and an untrained model for it, made by the command.
 const fs::path& scratch() {
-  static const fsd::test::TempDir folder("eval-cli");
-  static const fs::path dir = [] {
-    REQUIRE(fsd::test::makeDemoDatasetAndModel(folder.path()) == "");
-    return folder.path();
-  }();
-  return dir;
+  return fsd::test::demoScratch("eval-cli");
 }
 std::string path(const std::string& rel) {
   return (scratch() / rel).string();

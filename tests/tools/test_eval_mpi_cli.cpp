@@ -22,12 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const fs::path& scratch() {
-  static const fsd::test::TempDir folder("eval-mpi");
-  static const fs::path dir = [] {
-    REQUIRE(fsd::test::makeDemoDatasetAndModel(folder.path()) == "");
-    return folder.path();
-  }();
-  return dir;
+  return fsd::test::demoScratch("eval-mpi");
 }
 std::string path(const std::string& rel) {
   return (scratch() / rel).string();

@@ -17,12 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const fs::path& scratch() {
-  static const fsd::test::TempDir folder("eval-shard-cli");
-  static const fs::path dir = [] {
-    REQUIRE(fsd::test::makeDemoDatasetAndModel(folder.path()) == "");
-    return folder.path();
-  }();
-  return dir;
+  return fsd::test::demoScratch("eval-shard-cli");
 }
 std::string path(const std::string& rel) {
   return (scratch() / rel).string();

@@ -20,12 +20,7 @@ namespace {
 
 // A folder for this file's tests with a data set of the demo world (0.3 s) and a model for it.
 const fs::path& scratch() {
-  static const fsd::test::TempDir folder("model-cli");
-  static const fs::path dir = [] {
-    REQUIRE(fsd::test::makeDemoDatasetAndModel(folder.path()) == "");
-    return folder.path();
-  }();
-  return dir;
+  return fsd::test::demoScratch("model-cli");
 }
 
 std::string path(const std::string& rel) {
