@@ -22,7 +22,8 @@ TEST_CASE("cluster: one process is rank 0 of 1, and the collectives are identiti
   REQUIRE(cluster::rankName(0) == "rank 0 of 1");
 }
 
-TEST_CASE("cluster: agree without a failure returns; with one, one process keeps the exception") {
+TEST_CASE(
+    "cluster: agree without a failure returns, and with one a single process keeps the exception") {
   REQUIRE_NOTHROW(cluster::agree(std::optional<cluster::Failure>{}));
   REQUIRE_NOTHROW(cluster::agree(std::exception_ptr{}));
   REQUIRE_THROWS_AS(cluster::agree(cluster::Failure{3, "episode 3: bad"}), cluster::AgreedError);
