@@ -18,7 +18,8 @@
 namespace fs = std::filesystem;
 using fsd::test::runFsdvln;
 
-TEST_CASE("train: the tiny preset, stopped and resumed, ends with the uninterrupted bytes [gl]") {
+TEST_CASE("train: the tiny preset, stopped and resumed, ends with the uninterrupted bytes",
+          "[gl]") {
   const fsd::test::TempDir dir("train-cli");
   REQUIRE(fsd::test::makeDemoDatasetAndModel(dir.path()) == "");
   const std::string ds = dir / "ds";
@@ -83,7 +84,7 @@ TEST_CASE("train refuses bad inputs with one line and writes nothing") {
   CHECK(resume.exit_code == 1);
 }
 
-TEST_CASE("train --model trains a baseline that eval and table 1 then fly [gl]") {
+TEST_CASE("train --model trains a baseline that eval and table 1 then fly", "[gl]") {
   const fsd::test::TempDir dir("train-baseline-cli");
   REQUIRE(fsd::test::makeDemoDatasetAndModel(dir.path()) == "");
   const std::string ds = dir / "ds";

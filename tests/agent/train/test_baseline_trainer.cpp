@@ -58,7 +58,7 @@ int correct(bl::BaselineModel& m, const train::TrainData& data, const train::Fra
 
 }  // namespace
 
-TEST_CASE("seq2seq, cma and reactive learn to follow the fork instructions [gl]") {
+TEST_CASE("seq2seq, cma and reactive learn to follow the fork instructions", "[gl]") {
   const train::TrainData data = forkData();
   std::vector<int> all;
   for (int i = 0; i < int(data.episodes.size()); ++i) all.push_back(i);
@@ -83,7 +83,7 @@ TEST_CASE("seq2seq, cma and reactive learn to follow the fork instructions [gl]"
   }
 }
 
-TEST_CASE("baseline training: the same bytes with 1 or 2 threads, and after a resume [gl]") {
+TEST_CASE("baseline training: the same bytes with 1 or 2 threads, and after a resume", "[gl]") {
   const train::TrainData data = forkData();
   for (const char* policy : {"cma", "reactive"}) {
     INFO(policy);

@@ -38,7 +38,7 @@ std::vector<int> allEpisodes(const train::TrainData& d) {
 
 }  // namespace
 
-TEST_CASE("a trained model follows the instruction that tells equal starts apart [gl]") {
+TEST_CASE("a trained model follows the instruction that tells equal starts apart", "[gl]") {
   const train::TrainConfig config = learningConfig();
   const train::TrainData data = forkData(config.model.slow.max_text_tokens);
   fsd::test::TempDir dir("learn");
@@ -76,7 +76,7 @@ TEST_CASE("a trained model follows the instruction that tells equal starts apart
   CHECK(one.spread[0] >= 0);
 }
 
-TEST_CASE("training gives the same weights with 1 or 2 threads, and after a resume [gl]") {
+TEST_CASE("training gives the same weights with 1 or 2 threads, and after a resume", "[gl]") {
   train::TrainConfig config = *train::preset("tiny");
   config.episodes = 0;
   config.stage1.steps = 12;
@@ -114,7 +114,8 @@ TEST_CASE("training gives the same weights with 1 or 2 threads, and after a resu
   }
 }
 
-TEST_CASE("a run refuses an existing folder, a resume without a run, and a changed config [gl]") {
+TEST_CASE("a run refuses an existing folder, a resume without a run, and a changed config",
+          "[gl]") {
   train::TrainConfig config = *train::preset("tiny");
   config.episodes = 0;
   config.stage1.steps = 3;
@@ -207,7 +208,7 @@ TEST_CASE("training configs: presets, round trip and one-line errors") {
       Catch::Contains("/stage1/min_lr: expected at most lr"));
 }
 
-TEST_CASE("stage 2 through LoRA adapters trains only them and merges them into the model [gl]") {
+TEST_CASE("stage 2 through LoRA adapters trains only them and merges them into the model", "[gl]") {
   train::TrainConfig config = *train::preset("tiny");
   config.episodes = 0;
   config.stage1.steps = 6;
