@@ -22,17 +22,11 @@ struct CommandResult {
   std::string out, err;
 };
 
-// `args` is appended to the binary's path as shell words; `input` is fed to stdin. With
-// `timeout_s`, a run that takes longer is killed (exit code 124), so that a case that used to
-// hang fails instead of stalling the suite.
-inline CommandResult runFsdvln(const std::string& args, const std::string& input = "",
-                               int timeout_s = 0) {
-  const TempDir dir("e2e");
-  const std::string in = dir / "in", out = dir / "out", err = dir / "err";
-  std::ofstream(in) << input;
-  const std::string limit = timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : "";
-  const std::string cmd =
-      limit + "'" + binaryPath() + "' " + args + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
+// Runs `command` (shell words) with stdin from `in` and stdout, stderr into files of `dir`.
+inline CommandResult runShell(const TempDir& dir, const std::string& command,
+                              const std::string& in) {
+  const std::string out = dir / "out", err = dir / "err";
+  const std::string cmd = command + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -41,21 +35,35 @@ inline CommandResult runFsdvln(const std::string& args, const std::string& input
   return r;
 }
 
+// `args` is appended to the binary's path as shell words; `input` is fed to stdin. With
+// `timeout_s`, a run that takes longer is killed (exit code 124), so that a case that used to
+// hang fails instead of stalling the suite.
+inline CommandResult runFsdvln(const std::string& args, const std::string& input = "",
+                               int timeout_s = 0) {
+  const TempDir dir("e2e");
+  const std::string in = dir / "in";
+  std::ofstream(in) << input;
+  const std::string limit = timeout_s > 0 ? "timeout " + std::to_string(timeout_s) + " " : "";
+  return runShell(dir, limit + "'" + binaryPath() + "' " + args, in);
+}
+
 // The same under `mpirun -n RANKS` (tests tagged [mpi]): as root (CI), and more ranks than
 // cores (a 2-core machine runs 3).
 inline CommandResult runFsdvlnMpi(int ranks, const std::string& args, int timeout_s = 600) {
   const TempDir dir("e2e-mpi");
-  const std::string out = dir / "out", err = dir / "err";
-  const std::string cmd = "timeout " + std::to_string(timeout_s) +
-                          " '" FSDVLN_MPIEXEC "' --allow-run-as-root --oversubscribe -n " +
-                          std::to_string(ranks) + " '" + binaryPath() + "' " + args +
-                          " </dev/null >'" + out + "' 2>'" + err + "'";
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
+  return runShell(dir,
+                  "timeout " + std::to_string(timeout_s) +
+                      " '" FSDVLN_MPIEXEC "' --allow-run-as-root --oversubscribe -n " +
+                      std::to_string(ranks) + " '" + binaryPath() + "' " + args,
+                  "/dev/null");
+}
+
+// How many lines of `err` are fsdvln's errors (mpirun adds its own words after a failed job).
+inline int fsdvlnErrorLines(const std::string& err) {
+  std::istringstream in(err);
+  int n = 0;
+  for (std::string line; std::getline(in, line);) n += line.rfind("fsdvln: error: ", 0) == 0;
+  return n;
 }
 
 inline int countLines(const std::string& s) {

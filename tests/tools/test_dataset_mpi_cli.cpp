@@ -18,13 +18,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int errorLines(const std::string& err) {
-  std::istringstream in(err);
-  int n = 0;
-  for (std::string line; std::getline(in, line);) n += line.rfind("fsdvln: error: ", 0) == 0;
-  return n;
-}
-
 // The summary line without the folder's name and the seconds.
 std::string withoutTime(const std::string& line, const std::string& folder) {
   if (line.rfind(folder, 0) != 0) return "does not start with " + folder + ": " + line;
@@ -87,7 +80,7 @@ TEST_CASE("mpirun dataset build: an episode failing on one rank names the rank a
   CHECK(r.err.find("fsdvln: error: rank 1 of 2: episode 9 (val_unseen_000000): ") !=
         std::string::npos);
   CHECK(r.err.find(why) != std::string::npos);
-  CHECK(errorLines(r.err) == 1);
+  CHECK(fsd::test::fsdvlnErrorLines(r.err) == 1);
   CHECK_FALSE(fs::exists(dir / "m"));
   // Not even a staging folder left beside it: the world file alone.
   CHECK(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()) == 1);

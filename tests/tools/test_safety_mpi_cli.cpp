@@ -21,14 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// How many lines of `err` are fsdvln's errors (mpirun adds its own words after a failed job).
-int errorLines(const std::string& err) {
-  std::istringstream in(err);
-  int n = 0;
-  for (std::string line; std::getline(in, line);) n += line.rfind("fsdvln: error: ", 0) == 0;
-  return n;
-}
-
 // A timing.jsonl (the campaign's, a dump's) without its measured values: the flights or steps
 // it lists, in order, with the names of its fields.
 std::string withoutTimes(const std::string& text) {
@@ -117,7 +109,7 @@ TEST_CASE("mpirun safety: a budget exceeded exits 1 from every rank, said once, 
              "' --max-collision-rate 0 --worst 0 --threads 1 --quiet --out '" + (dir / "s") + "'");
   INFO(r.err);
   CHECK(r.exit_code == 1);
-  CHECK(errorLines(r.err) == 1);
+  CHECK(fsd::test::fsdvlnErrorLines(r.err) == 1);
   CHECK(r.err.find("fsdvln: error: safety: 1 budget(s) exceeded, see ") != std::string::npos);
   CHECK(r.out.find("budget exceeded: wall_start (shield off)") != std::string::npos);
   CHECK(slurp(dir / "s/report.md").find("wall_start (shield off): collision rate") !=
@@ -169,7 +161,7 @@ TEST_CASE("mpirun safety: a flight failing on one rank names the rank and the ep
   INFO(r.err);
   CHECK(r.exit_code == 1);  // not 124: no rank waits for another
   CHECK(r.err.find("fsdvln: error: rank 2 of 3: " + why) != std::string::npos);
-  CHECK(errorLines(r.err) == 1);
+  CHECK(fsd::test::fsdvlnErrorLines(r.err) == 1);
   CHECK_FALSE(fs::exists(dir / "m"));
   // Not even a staging folder left beside it.
   CHECK(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()) == 1);
