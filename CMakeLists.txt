@@ -64,6 +64,23 @@ elseif(NOT FSDVLN_MPI STREQUAL "OFF")
   message(FATAL_ERROR "FSDVLN_MPI: expected AUTO, ON or OFF, got '${FSDVLN_MPI}'")
 endif()
 message(STATUS "fsdvln: MPI ${FSDVLN_HAVE_MPI} (FSDVLN_MPI=${FSDVLN_MPI})")
+# The Python module fsdvln._core (pybind11-dev, python3-dev, python3-numpy from Debian; its
+# tests need python3-pytest). AUTO: on when pybind11, the interpreter's headers and NumPy are
+# found. Debian's interpreter by default: a python3 earlier on the PATH (pyenv, a venv) does not
+# see Debian's packages (docs/python.md).
+set(FSDVLN_PYTHON AUTO CACHE STRING "Build the Python module: AUTO (when found), ON (required), OFF")
+set_property(CACHE FSDVLN_PYTHON PROPERTY STRINGS AUTO ON OFF)
+if(NOT FSDVLN_PYTHON MATCHES "^(AUTO|ON|OFF)$")
+  message(FATAL_ERROR "FSDVLN_PYTHON: expected AUTO, ON or OFF, got '${FSDVLN_PYTHON}'")
+endif()
+if(NOT FSDVLN_PYTHON STREQUAL "OFF")
+  # The module links the static module libraries into a shared object. Without semantic
+  # interposition, PIC costs the executables nothing measurable (docs/python.md).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
 
 include(cmake/modules.cmake)
 
@@ -84,4 +101,9 @@ if(FSDVLN_TESTS)
   include(CTest)
   include(Catch)
   add_subdirectory(tests)
+endif()
+
+# After the tests' set-up: the Python tests register with the same CTest.
+if(NOT FSDVLN_PYTHON STREQUAL "OFF")
+  add_subdirectory(python)
 endif()

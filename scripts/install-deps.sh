@@ -9,6 +9,7 @@ PACKAGES=(
   libbullet-dev liboctomap-dev libosmesa6-dev libopencv-dev
   libeigen3-dev nlohmann-json3-dev catch2 libcli11-dev clang-format
   libopenmpi-dev openmpi-bin
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-torch
 )
 if [ "${1:-}" = "--if-missing" ]; then
   missing=0

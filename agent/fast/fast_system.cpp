@@ -188,8 +188,32 @@ FastInference::Chunk FastInference::sample(const StateVector& state,
   return finish();
 }
 
+FastInference::Chunk FastInference::sample(const StateVector& state,
+                                           const std::vector<sim::Action>& previous,
+                                           const nn::ConstRef<float>& noise) {
+  begin(state, previous, noise);
+  while (passesLeft() > 0) pass();
+  return finish();
+}
+
+Mat<float> FastInference::seededNoise(std::uint64_t seed) const {
+  Mat<float> x(kActionDim, config_.horizon);
+  Rng rng(seed);
+  gaussianNoise(rng, x.data(), int(x.size()));
+  return x;
+}
+
 void FastInference::begin(const StateVector& state, const std::vector<sim::Action>& previous,
                           std::uint64_t seed) {
+  begin(state, previous, seededNoise(seed));
+}
+
+void FastInference::begin(const StateVector& state, const std::vector<sim::Action>& previous,
+                          const nn::ConstRef<float>& noise) {
+  if (noise.rows() != kActionDim || noise.cols() != config_.horizon)
+    throw Error("fast system: initial noise of " + std::to_string(noise.rows()) + " x " +
+                std::to_string(noise.cols()) + "; expected " + std::to_string(kActionDim) + " x " +
+                std::to_string(config_.horizon) + " (action dims x horizon)");
   const int N = config_.history;
   // The state and history tokens do not change between passes: once per call.
   Mat<float> s(kStateDim, 1);
@@ -198,8 +222,7 @@ void FastInference::begin(const StateVector& state, const std::vector<sim::Actio
   historyInputs<float>(previous, N, norm_.action, history_);
   aed_.past.apply(history_, tokens_.middleCols(1, N));
   tokens_.middleCols(1, N) += aed_.historyPos.weight.value.topRows(N).transpose();
-  Rng rng(seed);
-  gaussianNoise(rng, x_.data(), int(x_.size()));
+  x_ = noise;
   pass_ = 0;
   begun_ = true;
 }

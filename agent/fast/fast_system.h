@@ -89,6 +89,12 @@ class FastInference {
   // inputs and seed give the same bytes.
   Chunk sample(const StateVector& state, const std::vector<sim::Action>& previous,
                std::uint64_t seed);
+  // The same from a given x^K, [kActionDim x H] in normalised units: the only randomness of a
+  // call (DDIM with eta = 0 draws nothing after it), so a twin fed the same noise must agree.
+  Chunk sample(const StateVector& state, const std::vector<sim::Action>& previous,
+               const nn::ConstRef<float>& noise);
+  // The x^K that sample(state, previous, seed) starts from.
+  Mat<float> seededNoise(std::uint64_t seed) const;
 
   // The same call in pieces, for a caller that may change the context between passes (the
   // dual-system runtime: a VL_sf published in the middle of the K passes serves the rest, as
@@ -96,6 +102,9 @@ class FastInference {
   // between), then finish(). sample() is exactly that with one context.
   void begin(const StateVector& state, const std::vector<sim::Action>& previous,
              std::uint64_t seed);
+  // Throws fsd::Error unless noise is [kActionDim x H].
+  void begin(const StateVector& state, const std::vector<sim::Action>& previous,
+             const nn::ConstRef<float>& noise);
   void pass();
   int passesLeft() const { return int(steps_.size()) - pass_; }
   Chunk finish() const;
