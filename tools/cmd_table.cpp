@@ -46,7 +46,7 @@ void setupTableLatency(CLI::App& parent) {
 void setupResultsTable(CLI::App& parent, int table) {
   struct Args {
     fsd::agent::eval::ResultsConfig config;
-    std::vector<std::string> models, rows, splits;
+    std::vector<std::string> models, evals, rows, splits;
     std::optional<long long> limit;
     std::string metrics = "textbook";
     bool quiet = false;
@@ -66,6 +66,10 @@ void setupResultsTable(CLI::App& parent, int table) {
   cmd->add_option("--model", args->models, "ROW=FILE: this row's model file instead (repeatable)");
   cmd->add_option("--rows", args->rows, "only these rows, comma-separated (default: all)")
       ->delimiter(',');
+  cmd->add_option("--eval", args->evals,
+                  "ROW=DIR: an evaluation made elsewhere (DIR/episodes.jsonl, as fsdvln eval "
+                  "writes it, of the first N episodes of one split) as a row after the table's "
+                  "own; once per split (repeatable)");
   cmd->add_option("--splits", args->splits,
                   "the splits, comma-separated (default: "
                   "val_seen,val_unseen)")
@@ -96,12 +100,22 @@ void setupResultsTable(CLI::App& parent, int table) {
     if (!args->splits.empty()) config.splits = args->splits;
     config.convention = fsd::tools::asFlagError(
         "--metrics", [&] { return fsd::sim::requireConvention(args->metrics); });
-    for (const std::string& m : args->models) {
+    // ROW=VALUE of --model and --eval: a malformed one is a flag error (exit 2).
+    auto split = [](const char* flag, const char* shape, const std::string& m) {
       const auto eq = m.find('=');
       if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
-        fsd::tools::asFlagError(
-            "--model", [&]() -> int { throw fsd::Error("expected ROW=FILE, got \"" + m + "\""); });
-      config.model[m.substr(0, eq)] = m.substr(eq + 1);
+        fsd::tools::asFlagError(flag, [&]() -> int {
+          throw fsd::Error(std::string("expected ") + shape + ", got \"" + m + "\"");
+        });
+      return std::make_pair(m.substr(0, eq), m.substr(eq + 1));
+    };
+    for (const std::string& m : args->models) {
+      const auto [row, file] = split("--model", "ROW=FILE", m);
+      config.model[row] = file;
+    }
+    for (const std::string& e : args->evals) {
+      const auto [row, dir] = split("--eval", "ROW=DIR", e);
+      config.external.push_back({row, dir});
     }
     const auto report = fsd::agent::eval::resultsTable(table, config, [&](const std::string& l) {
       if (!args->quiet) std::cerr << "table " << table << ": " << l << "\n";

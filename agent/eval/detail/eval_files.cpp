@@ -55,13 +55,9 @@ void putProvenance(Json& summary, const fs::path& out, const Provenance& p) {
   if (p.dumps > 0) summary["dumps"] = p.dumps;
 }
 
-// The aggregate of `results`, its successes and the end reasons they count.
-struct Counted {
-  EvalReport report;
-  long long wins = 0;
-  std::map<std::string, long long> reasons;
-};
-Counted countOf(const Provenance& p, const std::vector<const Result*>& results) {
+}  // namespace
+
+Counted countOf(sim::MetricConvention convention, const std::vector<const Result*>& results) {
   Counted c;
   std::vector<sim::EpisodeMetrics> all;
   for (sim::EndReason r : kReasons) c.reasons[reasonKey(r)] = 0;
@@ -72,11 +68,23 @@ Counted countOf(const Provenance& p, const std::vector<const Result*>& results) 
   }
   c.report.episodes = static_cast<long long>(results.size());
   c.report.aggregate = sim::aggregate(all);
-  c.report.aggregate.convention = p.convention;
+  c.report.aggregate.convention = convention;
   // A shard may hold no episode (more shards than episodes); an evaluation always holds one.
   if (!results.empty()) c.report.success_interval = wilsonInterval(c.wins, c.report.episodes);
   return c;
 }
+
+Json successIntervalJson(const Counted& counted) {
+  Json ci;
+  ci["method"] = "wilson";
+  ci["level"] = 0.95;
+  ci["successes"] = counted.wins;
+  ci["low"] = sim::roundForFile(counted.report.success_interval.low);
+  ci["high"] = sim::roundForFile(counted.report.success_interval.high);
+  return ci;
+}
+
+namespace {
 
 // episodes.jsonl and timing.jsonl, line by line in the order of `results`.
 void writeLines(const fs::path& staging, const std::vector<const Result*>& results) {
@@ -112,7 +120,7 @@ EvalReport writeEvaluation(const std::string& stagingPath, const fs::path& out, 
                            const std::vector<const Result*>& results) {
   // Everything by index: the same bytes whatever the threads, the ranks, the order episodes
   // finished in, how many runs it took, or how many shards it came from.
-  Counted counted = countOf(p, results);
+  Counted counted = countOf(p.convention, results);
   EvalReport& report = counted.report;
   const long long count = report.episodes;
 
@@ -120,13 +128,7 @@ EvalReport writeEvaluation(const std::string& stagingPath, const fs::path& out, 
   summary["schema"] = kSummarySchema;
   putProvenance(summary, out, p);
   summary["metrics"] = sim::aggregateToJson(report.aggregate);
-  Json ci;
-  ci["method"] = "wilson";
-  ci["level"] = 0.95;
-  ci["successes"] = counted.wins;
-  ci["low"] = sim::roundForFile(report.success_interval.low);
-  ci["high"] = sim::roundForFile(report.success_interval.high);
-  summary["success_rate_ci95"] = ci;
+  summary["success_rate_ci95"] = successIntervalJson(counted);
   Json ends = Json::object();
   for (sim::EndReason r : kReasons) ends[reasonKey(r)] = counted.reasons[reasonKey(r)];
   summary["end_reasons"] = ends;
@@ -173,7 +175,7 @@ EvalReport writeEvaluation(const std::string& stagingPath, const fs::path& out, 
 
 EvalReport writeShard(const std::string& stagingPath, const fs::path& out, const Provenance& p,
                       const cluster::Shard& shard, const std::vector<const Result*>& results) {
-  const EvalReport report = countOf(p, results).report;
+  const EvalReport report = countOf(p.convention, results).report;
   Json summary;
   summary["schema"] = kShardSchema;
   Json s;

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,17 @@ struct Provenance {
   json::Json mode;      // the dual-system runtime's mode object; null for a synchronous policy
   long long dumps = 0;  // the first `dumps` episodes have a run dump (0: none)
 };
+
+// What a summary counts of `results`: the aggregate in `convention`, the successes and the
+// Wilson interval of the success rate, and the end reasons.
+struct Counted {
+  EvalReport report;
+  long long wins = 0;
+  std::map<std::string, long long> reasons;
+};
+Counted countOf(sim::MetricConvention convention, const std::vector<const Result*>& results);
+// summary.json's "success_rate_ci95" object of a count.
+json::Json successIntervalJson(const Counted& counted);
 
 // Writes episodes.jsonl, timing.jsonl, summary.json (fsdvln.eval/1) and summary.md into
 // `staging` from `results` (every episode, in index order), the summary's paths relative to
