@@ -74,8 +74,9 @@ if(NOT FSDVLN_PYTHON MATCHES "^(AUTO|ON|OFF)$")
   message(FATAL_ERROR "FSDVLN_PYTHON: expected AUTO, ON or OFF, got '${FSDVLN_PYTHON}'")
 endif()
 if(NOT FSDVLN_PYTHON STREQUAL "OFF")
-  # The module links the static module libraries into a shared object. Without semantic
-  # interposition, PIC costs the executables nothing measurable (docs/python.md).
+  # The module links the static module libraries into a shared object, so they are PIC; without
+  # semantic interposition the compiler inlines across them as before. What it costs the
+  # executables is measured in docs/performance.md ("Python"); FSDVLN_PYTHON=OFF builds without.
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_compile_options(-fno-semantic-interposition)

@@ -425,11 +425,24 @@ def _ddim_step(x, x0, a_from, a_to):
     return (st * x0d + nt * eps).to(x.dtype)
 
 
-if __name__ == "__main__":
+def _main(argv=None):
+    import argparse
+    import os
     import sys
 
-    path = sys.argv[1] if len(sys.argv) > 1 else "models/fsd-default.safetensors"
-    fast = FastSystem.from_file(path)
+    here = os.path.dirname(os.path.abspath(__file__))
+    p = argparse.ArgumentParser(
+        description="Load an fsd model file into the PyTorch twin and sample one chunk from "
+                    "random VL_sf and noise (a smoke test; the module is meant to be imported).")
+    p.add_argument("model", nargs="?",
+                   default=os.path.join(here, "..", "..", "models", "fsd-default.safetensors"),
+                   help="an fsd model file (default: models/fsd-default.safetensors)")
+    a = p.parse_args(argv)
+    try:
+        fast = FastSystem.from_file(a.model)
+    except (ValueError, OSError) as error:
+        print("fsd_torch: error: %s" % error, file=sys.stderr)
+        return 1
     g = torch.Generator().manual_seed(0)
     vl = torch.randn(8, fast.context_dim, generator=g)
     noise = torch.randn(fast.horizon, ACTION_DIM, generator=g)
@@ -438,3 +451,10 @@ if __name__ == "__main__":
     print("normalized", normalized.numpy())
     print("vectors", vectors.numpy())
     print("actions", [ACTION_NAMES[a] for a in actions])
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(_main())

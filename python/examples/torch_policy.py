@@ -63,6 +63,8 @@ def main(argv=None):
     p.add_argument("--force", action="store_true", help="replace an earlier folder of this kind")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
+    if a.limit < 0:
+        p.error("--limit: expected 0 (all) or a positive number of episodes, got %d" % a.limit)
     torch.set_num_threads(1)
     try:
         encoder = fsdvln.SlowEncoder(a.model)

@@ -3,7 +3,9 @@ on gymnasium. The simulator, the renderer and the metrics are the C++ ones (fsdv
 file only shapes their output into the observation, reward and info of the Gymnasium API.
 The manual: docs/python.md."""
 
+import copy
 import json
+import operator
 import os
 
 import numpy as np
@@ -79,7 +81,7 @@ class Reward:
         for key, v in value.items():
             if key not in cls.FIELDS:
                 raise ValueError("Env: reward: /%s: expected one of %s" % (key, ", ".join(cls.FIELDS)))
-            if (isinstance(v, bool) or not isinstance(v, (int, float, np.floating))
+            if (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number))
                     or not np.isfinite(v)):
                 raise ValueError("Env: reward: /%s: expected a finite number, got %r" % (key, v))
         return cls(**{k: float(v) for k, v in value.items()})
@@ -100,18 +102,38 @@ def _core():
 
 
 def _action_id(action):
+    expected = "step: action: expected an action id 0-7 or a name (%s), got " % ", ".join(ACTION_NAMES)
     if isinstance(action, str):
         if action not in _ACTION_IDS:
-            raise ValueError("step: action: expected an action id 0-7 or a name (%s), got '%s'"
-                             % (", ".join(ACTION_NAMES), action))
+            raise ValueError(expected + "'%s'" % action)
         return _ACTION_IDS[action]
-    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
-        # A 0-d array (what a policy's argmax gives) is fine; floats are not actions.
-        if isinstance(action, np.ndarray) and action.shape == () and action.dtype.kind in "iu":
-            return int(action)
-        raise ValueError("step: action: expected an action id 0-7 or a name (%s), got %r"
-                         % (", ".join(ACTION_NAMES), action))
-    return int(action)
+    # Any integer: Python's, NumPy's, a 0-d integer array or tensor (what a policy's argmax
+    # gives), through __index__; floats and booleans are not actions.
+    if isinstance(action, (bool, np.bool_)):
+        raise ValueError(expected + repr(action))
+    try:
+        a = operator.index(action)
+    except TypeError:
+        a = None
+    if a is None and getattr(action, "shape", None) == () and hasattr(action, "item"):
+        item = action.item()
+        a = item if isinstance(item, int) and not isinstance(item, bool) else None
+    if a is None or not 0 <= a < len(ACTION_NAMES):
+        raise ValueError(expected + (repr(action) if a is None else str(a)))
+    return a
+
+
+def _plain(value):
+    """Arguments as JSON: NumPy (and torch) scalars and arrays become numbers and lists."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (str, bool, type(None))):
+        return value
+    if isinstance(value, (np.generic, np.ndarray)) or hasattr(value, "tolist"):
+        return _plain(value.tolist())
+    return value
 
 
 class Env:
@@ -136,7 +158,7 @@ class Env:
                  reward=None, start=None, goal=None, instruction=None, max_steps=None,
                  render_thread=True):
         core = _core()
-        options = {"index": index, "camera": camera, "frames": frames, "depth": depth,
+        options = {"index": _plain(index), "camera": camera, "frames": frames, "depth": depth,
                    "metrics": metrics, "render_thread": render_thread}
         if start is not None:
             options["start"] = _pose(start)
@@ -147,11 +169,14 @@ class Env:
         if max_steps is not None:
             options["max_steps"] = max_steps
         self.reward_config = Reward.of(reward)
-        try:
-            text = json.dumps(options, allow_nan=False)
-        except (TypeError, ValueError) as error:
-            raise ValueError("Env: expected numbers, strings, booleans, lists and dicts as "
-                             "arguments (%s)" % error) from None
+        options = _plain(options)
+        for key, value in options.items():
+            try:
+                json.dumps(value, allow_nan=False)
+            except (TypeError, ValueError):
+                raise ValueError("Env: /%s: expected finite numbers, strings, booleans, lists "
+                                 "and dicts, got %r" % (key, value)) from None
+        text = json.dumps(options, allow_nan=False)
         self.path = os.fspath(path)
         self._sim = core.Simulation(self.path, text)
         cam = self._sim.camera
@@ -168,19 +193,28 @@ class Env:
         self.observation_space = spaces
         self.np_random = np.random.default_rng()
         self._obs = None
-        self._distance = None
         self._episode = None
-        self._done = True
-        self._record = None
+
+    def _live(self):
+        if self._sim is None:
+            raise ValueError("Env: closed (close() was called): make a new Env")
+        return self._sim
+
+    def __copy__(self):
+        raise TypeError("an Env cannot be copied (it owns a simulator and a GL context): make "
+                        "another Env")
+
+    def __deepcopy__(self, memo):
+        return self.__copy__()
 
     @property
     def episodes(self):
         """How many episodes the episode file holds (0 for a world file)."""
-        return self._sim.episodes
+        return self._live().episodes
 
     @property
     def index(self):
-        return self._sim.index
+        return self._live().index
 
     def _buffers(self):
         cam = self.camera
@@ -197,12 +231,12 @@ class Env:
         self._obs = obs
         return obs
 
-    def _info(self, record):
+    def _info(self, record, distance):
         e = self._episode
         info = {"step": record, "index": self._sim.index, "episode_id": e.get("episode_id", ""),
                 "world": e.get("world", ""), "instruction": e.get("instruction", ""),
                 "goal": e.get("goal") if self._sim.has_goal else None,
-                "distance_to_goal_m": self._distance, "actions": self._sim.actions()}
+                "distance_to_goal_m": distance, "actions": self._sim.actions()}
         if record["done"]:
             info["reason"] = record["reason"]
             metrics = self._sim.metrics()
@@ -217,8 +251,12 @@ class Env:
         the episode into a run dump DIR, {"force": True} replacing an earlier one). The simulator
         is deterministic; `seed` seeds self.np_random (what action_space.sample may use), as
         Gymnasium's reset does. Returns (obs, info)."""
+        sim = self._live()
         if seed is not None:
             self.np_random = np.random.default_rng(seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError("reset: options: expected a dict (keys index, dump, force), got %s"
+                             % type(options).__name__)
         options = dict(options or {})
         index = options.pop("index", -1)
         dump = options.pop("dump", None)
@@ -226,39 +264,40 @@ class Env:
         if options:
             raise ValueError("reset: options: expected keys among index, dump, force, got %s"
                              % ", ".join(sorted(map(str, options))))
-        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or index < -1:
-            raise ValueError("reset: options[\"index\"]: expected an episode index, got %r" % (index,))
+        try:
+            index = None if isinstance(index, (bool, np.bool_)) else operator.index(index)
+        except TypeError:
+            index = None
+        if index is None or not -1 <= index < 2**31:
+            raise ValueError("reset: options[\"index\"]: expected an episode index, got %r"
+                             % (index,))
         rgb, depth = self._buffers()
-        record = json.loads(self._sim.reset(int(index), os.fspath(dump) if dump else "",
-                                            bool(force), rgb, depth))
-        self._episode = json.loads(self._sim.episode())
-        self._distance = self._sim.distance_to_goal()
-        self._done = record["done"]
-        self._record = record
-        return self._observation(rgb, depth), self._info(record)
+        self._episode = None  # until the reset succeeds
+        record = json.loads(sim.reset(index, os.fspath(dump) if dump else "", bool(force), rgb,
+                                      depth))
+        self._episode = json.loads(sim.episode())
+        return self._observation(rgb, depth), self._info(record, sim.distance_to_goal())
 
     def step(self, action):
         """One action (an id 0-7 or its name). Returns (obs, reward, terminated, truncated, info):
         terminated when the episode ended by stop, collision or leaving the bounds, truncated at
         the step limit."""
+        sim = self._live()
         a = _action_id(action)
         rgb, depth = self._buffers()
-        record = json.loads(self._sim.step(a, rgb, depth))
-        before = self._distance
-        self._distance = self._sim.distance_to_goal()
-        info = self._info(record)
+        text, before, after = sim.step(a, rgb, depth)
+        record = json.loads(text)
+        info = self._info(record, after)
         r = self.reward_config
         reward = r.step
-        if before is not None and self._distance is not None:
-            reward += r.progress * (before - self._distance)
+        if before is not None and after is not None:
+            reward += r.progress * (before - after)
         if record["collided"]:
             reward += r.collision
         if record["reason"] == "out_of_bounds":
             reward += r.out_of_bounds
         if record["done"] and info.get("metrics") and info["metrics"]["success"]:
             reward += r.success
-        self._done = record["done"]
-        self._record = record
         truncated = record["reason"] == "step_limit"
         terminated = record["done"] and not truncated
         return self._observation(rgb, depth), float(reward), terminated, truncated, info
@@ -270,23 +309,35 @@ class Env:
         return self._obs["rgb"]
 
     def close(self):
-        """Frees the simulator and the GL context now rather than at garbage collection."""
+        """Frees the simulator and the GL context now rather than at garbage collection; any
+        later call raises ValueError."""
         self._sim = None
+
+    def _last_record(self):
+        """The current waypoint's step record as the simulator holds it (None before a reset)."""
+        text = self._live().record()
+        return json.loads(text) if text is not None else None
+
+
+def _sequence(value, name, expected):
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ValueError("Env: /%s: expected %s, got %r" % (name, expected, value))
+    return list(_plain(value))
 
 
 def _pose(value):
     if isinstance(value, dict):
         return value
-    v = list(value)
+    v = _sequence(value, "start", "(x, y, z) or (x, y, z, yaw_deg)")
     if len(v) not in (3, 4):
-        raise ValueError("Env: start: expected (x, y, z) or (x, y, z, yaw_deg), got %r" % (value,))
-    return {"position": [float(x) for x in v[:3]], "yaw_deg": float(v[3]) if len(v) == 4 else 0.0}
+        raise ValueError("Env: /start: expected (x, y, z) or (x, y, z, yaw_deg), got %r" % (value,))
+    return {"position": v[:3], "yaw_deg": v[3] if len(v) == 4 else 0.0}
 
 
 def _goal(value):
     if isinstance(value, dict):
         return value
-    v = list(value)
+    v = _sequence(value, "goal", "(x, y, z)")
     if len(v) != 3:
-        raise ValueError("Env: goal: expected (x, y, z), got %r" % (value,))
-    return {"position": [float(x) for x in v]}
+        raise ValueError("Env: /goal: expected (x, y, z), got %r" % (value,))
+    return {"position": v}

@@ -8,6 +8,7 @@ import os
 import shutil
 
 SCHEMA = "fsdvln.python_eval/1"
+_OWN = ("schema", "policy", "data", "episodes", "convention")
 
 
 def _line(obj):
@@ -36,6 +37,13 @@ class EvalWriter:
         self.data = os.path.abspath(os.fspath(data))
         self.policy = str(policy)
         self.extra = dict(extra or {})
+        if not os.path.isfile(self.data):
+            raise ValueError("%s: %s" % (data, "expected an episode file, got a directory"
+                                         if os.path.isdir(self.data) else "no such file"))
+        taken = sorted(set(self.extra) & set(_OWN))
+        if taken:
+            raise ValueError("EvalWriter: extra: expected keys other than the summary's own (%s), "
+                             "got %s" % (", ".join(_OWN), ", ".join(taken)))
         if os.path.exists(self.out):
             if not force:
                 raise ValueError("%s: exists (use force=True to replace an earlier Python "
@@ -54,7 +62,13 @@ class EvalWriter:
     def add(self, env):
         """The line of env's current episode, which must have ended (or whose policy fell
         silent: then `reason` is null, as `fsdvln eval` writes it)."""
-        sim = env._sim
+        sim = env._live()
+        record = env._last_record()
+        if record is None or env._episode is None:
+            raise ValueError("EvalWriter.add: the Env has no episode (reset() it first)")
+        if not os.path.samefile(env.path, self.data):
+            raise ValueError("EvalWriter.add: the Env flies %s, this writer's episodes are %s"
+                             % (env.path, self.data))
         metrics = sim.metrics()
         if metrics is None:
             raise ValueError("EvalWriter.add: episode %d has no goal, so no metrics" % env.index)
@@ -67,19 +81,26 @@ class EvalWriter:
         index = env.index
         if index in self._lines:
             raise ValueError("EvalWriter.add: episode %d was added already" % index)
-        record = env._record
         self._lines[index] = _line({
             "index": index,
             "episode_id": env._episode["episode_id"],
             "world": env._episode["world"],
             "metrics": metrics,
             "steps": len(sim.actions()),
-            "reason": record["reason"] if record is not None else None,
+            "reason": record["reason"],
         })
         return len(self._lines)
 
     def close(self):
         """Writes the folder; returns its path."""
+        try:
+            return self._write()
+        except BaseException:
+            if os.path.exists(self._staging):
+                shutil.rmtree(self._staging)
+            raise
+
+    def _write(self):
         if os.path.exists(self._staging):
             shutil.rmtree(self._staging)
         os.makedirs(self._staging)

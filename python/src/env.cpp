@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -40,13 +41,34 @@ namespace {
 using json::Json;
 using json::ObjectReader;
 
+// Keyword arguments are not files: a key that is not read is a misspelling, refused.
+void onlyKeys(const std::string& label, const Json& v, const std::string& ptr,
+              const std::vector<std::string>& keys) {
+  std::string words;
+  for (const std::string& k : keys) words += (words.empty() ? "" : ", ") + k;
+  for (const auto& item : v.items())
+    if (std::find(keys.begin(), keys.end(), item.key()) == keys.end())
+      throw Error(label + ": " + json::childPointer(ptr, item.key()) + ": expected one of " +
+                  words + ", got an unknown key");
+}
+
+// Positions within the reach of every world (worlds::kMaxWorldCoordinate): far beyond it,
+// distances overflow into inf and NaN rewards.
+worlds::Vec3 readPosition(ObjectReader& r, const std::string& key) {
+  const auto pos = r.numbers(key, 3);
+  for (double x : pos)
+    if (std::abs(x) > 10 * worlds::kMaxWorldCoordinate)
+      r.failAt(key, "coordinates within " + std::to_string(int(10 * worlds::kMaxWorldCoordinate)) +
+                        " m of the origin");
+  return {pos[0], pos[1], pos[2]};
+}
+
 sim::FilePose readPose(const std::string& label, const Json& v, const std::string& ptr) {
   ObjectReader r(label, v, ptr);
+  onlyKeys(label, v, ptr, {"position", "yaw_deg"});
   sim::FilePose p;
-  const auto pos = r.numbers("position", 3);
-  p.position = {pos[0], pos[1], pos[2]};
+  p.position = readPosition(r, "position");
   p.yaw_deg = worlds::wrapDeg(r.optionalNumber("yaw_deg").value_or(0.0));
-  r.finish();
   return p;
 }
 
@@ -69,6 +91,7 @@ Options readOptions(const std::string& text) {
   o.index = static_cast<int>(r.optionalInteger("index", 0, 1LL << 30).value_or(0));
   if (const Json* c = r.get("camera"); c && !c->is_null()) {
     ObjectReader cr(label, *c, "/camera");
+    onlyKeys(label, *c, "/camera", {"width", "height", "fov_deg", "pitch_deg", "max_range"});
     worlds::CameraConfig& cam = o.environment.camera;
     cam.width = static_cast<int>(cr.optionalInteger("width", 8, 4096).value_or(cam.width));
     cam.height = static_cast<int>(cr.optionalInteger("height", 8, 4096).value_or(cam.height));
@@ -84,7 +107,6 @@ Options readOptions(const std::string& text) {
       if (*m <= 0) cr.failAt("max_range", "a positive range in metres");
       cam.max_range = *m;
     }
-    if (!cr.finish().empty()) cr.fail("only width, height, fov_deg, pitch_deg, max_range", *c);
   }
   if (const Json* f = r.get("frames")) {
     if (!f->is_boolean()) json::failValue(label, "/frames", "true or false", *f);
@@ -109,10 +131,9 @@ Options readOptions(const std::string& text) {
     o.overrides.start = readPose(label, *s, "/start");
   if (const Json* g = r.get("goal"); g && !g->is_null()) {
     ObjectReader gr(label, *g, "/goal");
-    const auto pos = gr.numbers("position", 3);
-    sim::Goal goal{{pos[0], pos[1], pos[2]}, sim::kDefaultGoalRadius};
+    onlyKeys(label, *g, "/goal", {"position", "radius_m"});
+    sim::Goal goal{readPosition(gr, "position"), sim::kDefaultGoalRadius};
     if (gr.has("radius_m")) goal.radius_m = gr.positive("radius_m");
-    gr.finish();
     o.overrides.goal = goal;
   }
   if (const Json* i = r.get("instruction"); i && !i->is_null()) {
@@ -222,28 +243,48 @@ class Simulation {
     {
       py::gil_scoped_release release;
       onWorker([&] {
-        if (index >= 0 && index != index_) select(index);
-        recorder_.reset();
-        if (!dump.empty()) {
-          agent::RecorderConfig rc;
-          rc.convention = options_.convention;
-          rc.depth_max_range_m = options_.environment.camera.max_range;
-          rc.force = force;
-          recorder_ = std::make_unique<agent::RunRecorder>(dump, rc);
-        }
-        ensureEnvironment();
+        // A reset that fails leaves an Env that must be reset again (step says so), never one
+        // half on the old episode and half on the new.
         steps_.clear();
-        const sim::Episode& e = run_.episode;
-        steps_.push_back(env_->sim().reset(e.start, run_.goal(), e.max_steps));
-        tracker_.reset(agent::fast::uavPose(e.start.position, e.start.yaw_deg));
-        observe(images);
+        recorder_.reset();
+        dumped_.reset();
+        try {
+          if (!dump.empty()) {
+            agent::RecorderConfig rc;
+            rc.convention = options_.convention;
+            rc.depth_max_range_m = options_.environment.camera.max_range;
+            rc.force = force;
+            recorder_ = std::make_unique<agent::RunRecorder>(dump, rc);
+          }
+          if (index >= 0 && index != index_) select(index);
+          ensureEnvironment();
+          const sim::Episode& e = run_.episode;
+          steps_.push_back(env_->sim().reset(e.start, run_.goal(), e.max_steps));
+          tracker_.reset(agent::fast::uavPose(e.start.position, e.start.yaw_deg));
+          observe(images);
+        } catch (const Error& e) {
+          steps_.clear();
+          recorder_.reset();
+          // The command's advice, in Python's words.
+          std::string m = e.what();
+          const std::string flag = "use --force";
+          if (const auto at = m.find(flag); at != std::string::npos)
+            m.replace(at, flag.size(), "use options={\"force\": True}");
+          throw Error(m);
+        } catch (...) {
+          steps_.clear();
+          recorder_.reset();
+          throw;
+        }
         out = sim::stepRecordJson(steps_.back());
       });
     }
     return out;
   }
 
-  std::string step(int action, py::object rgb, py::object depth) {
+  // The record, and the distance to the goal before and after the move (None without a goal),
+  // so that the reward comes from the simulator's state whatever Python was interrupted by.
+  py::tuple step(int action, py::object rgb, py::object depth) {
     Busy busy(*this);
     if (action < 0 || action > 7)
       throw Error("step: action: expected an action id 0-7 or a name (" + sim::actionNameList() +
@@ -255,6 +296,7 @@ class Simulation {
                   std::to_string(steps_.back().step) + "): call reset()");
     Images images = bufferFor(rgb, depth);
     std::string out;
+    const std::optional<double> before = distanceToGoal();
     {
       py::gil_scoped_release release;
       onWorker([&] {
@@ -266,7 +308,13 @@ class Simulation {
         out = sim::stepRecordJson(r);
       });
     }
-    return out;
+    return py::make_tuple(out, before, distanceToGoal());
+  }
+
+  // The current waypoint's record (None before the first reset, or after one that failed).
+  std::optional<std::string> record() const {
+    if (steps_.empty()) return std::nullopt;
+    return sim::stepRecordJson(steps_.back());
   }
 
   std::vector<double> state() const {
@@ -353,9 +401,11 @@ class Simulation {
     if (!episodes_.empty()) {
       const sim::Episode& e = episodes_.at(std::size_t(index));
       if (e.world_path != worldPath_) {
+        // Loaded before anything changes, so that a missing world leaves the Env as it was.
+        worlds::World world = worlds::loadWorld(e.world_path);
         // Called on the worker (or before any frame): the next reset builds the new world's.
         env_.reset();
-        world_ = worlds::loadWorld(e.world_path);
+        world_ = std::move(world);
         worldPath_ = e.world_path;
       }
       run_ = sim::resolveEpisode(e, options_.overrides);
@@ -442,6 +492,7 @@ void bindEnv(py::module_& m) {
       .def("episode", &Simulation::episode)
       .def("distance_to_goal", &Simulation::distanceToGoal)
       .def("metrics", &Simulation::metrics)
+      .def("record", &Simulation::record)
       .def("dumped", &Simulation::dumped);
 }
 

@@ -12,6 +12,7 @@
 #include "agent/slow/slow_system.h"
 #include "core/error.h"
 #include "python/src/bindings.h"
+#include "sim/episode.h"
 
 namespace py = pybind11;
 
@@ -39,6 +40,7 @@ class SlowEncoder {
   }
 
   void reset(const std::string& instruction) {
+    sim::requireLength("SlowEncoder.reset", "instruction", instruction, sim::kMaxInstructionChars);
     py::gil_scoped_release release;
     text_ = model_->net.slow.encodeText(model_->tokenize(instruction));
     hasText_ = true;
@@ -51,11 +53,17 @@ class SlowEncoder {
     const std::string expected =
         "SlowEncoder.encode: rgb: expected a C-contiguous uint8 array of " + std::to_string(s) +
         " x " + std::to_string(s) + " x 3 (the model's input size: Env(camera=encoder.camera))";
-    if (!py::isinstance<py::array>(rgb)) throw Error(expected);
+    if (!py::isinstance<py::array>(rgb))
+      throw Error(expected + ", got " + std::string(py::str(rgb.get_type().attr("__name__"))));
     const py::array a = py::reinterpret_borrow<py::array>(rgb);
     if (!a.dtype().equal(py::dtype::of<std::uint8_t>()) || a.ndim() != 3 || a.shape(0) != s ||
-        a.shape(1) != s || a.shape(2) != 3 || !(a.flags() & py::array::c_style))
-      throw Error(expected);
+        a.shape(1) != s || a.shape(2) != 3 || !(a.flags() & py::array::c_style)) {
+      std::string shape;
+      for (py::ssize_t i = 0; i < a.ndim(); ++i)
+        shape += (i ? " x " : "") + std::to_string(a.shape(i));
+      throw Error(expected + ", got a " + std::string(py::str(a.dtype())) + " array of " + shape +
+                  ((a.flags() & py::array::c_style) ? "" : " (not C-contiguous)"));
+    }
     py::array_t<float> out({queries(), dim()});
     const auto* data = static_cast<const std::uint8_t*>(a.data());
     float* dst = out.mutable_data();

@@ -209,7 +209,7 @@ def test_bad_inputs_raise_the_commands_message(source_dir, run_fsdvln, tmp_path)
         fsdvln.Env(world, start=(0, 0, 20), camera={"pitch_deg": 120})
     with pytest.raises(ValueError, match=r"^Env: /metrics: expected one of textbook"):
         fsdvln.Env(world, start=(0, 0, 20), metrics="nope")
-    with pytest.raises(ValueError, match=r"^Env: expected numbers"):
+    with pytest.raises(ValueError, match=r"^Env: /start: expected finite numbers"):
         fsdvln.Env(world, start=(0, 0, float("nan")))
     with pytest.raises(ValueError, match=r"^Env: reward: /speed: expected one of"):
         fsdvln.Env(world, start=(0, 0, 20), reward={"speed": 1})
@@ -319,3 +319,106 @@ def test_the_gil_is_released_while_the_simulator_works(demo_data):
     t.join()
     during = sum(1 for x in ticks if any(a < x < b for a, b in inside))
     assert during > 100, "the other thread ran %d times inside 10 resets" % during
+
+
+def test_a_failed_reset_leaves_an_env_to_reset_again(demo_data, tmp_path):
+    # Episode 1 names a world that is not there: its reset fails, and the Env is not left on
+    # episode 0's flight with episode 1's goal (nor with a freed simulator).
+    first = (demo_data / "val_seen.jsonl").read_text().splitlines()[0]
+    doc = json.loads(first)
+    broken = dict(doc, episode_id="broken", world="missing.json")
+    episodes = tmp_path / "two.jsonl"
+    doc["world"] = os.path.relpath(demo_data / doc["world"], tmp_path)
+    episodes.write_text(json.dumps(doc) + "\n" + json.dumps(broken) + "\n")
+    env = fsdvln.Env(episodes, camera={"width": 32, "height": 32})
+    env.reset()
+    env.step("forward_3")
+    with pytest.raises(ValueError, match="missing.json"):
+        env.reset(options={"index": 1})
+    with pytest.raises(ValueError, match="call reset"):
+        env.step("forward_3")
+    obs, info = env.reset(options={"index": 0})
+    assert info["episode_id"] == doc["episode_id"] and info["step"]["step"] == 0
+    # A dump folder that is there already: refused in Python's words, nothing flown.
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "mine.txt").write_text("keep")
+    with pytest.raises(ValueError) as e:
+        env.reset(options={"dump": tmp_path / "taken"})
+    assert "--force" not in str(e.value)
+    with pytest.raises(ValueError, match="call reset"):
+        env.step("forward_3")
+    assert (tmp_path / "taken" / "mine.txt").read_text() == "keep"
+    env.reset(options={"dump": tmp_path / "dump"})
+    info = env.step("stop")[4]
+    assert info["dump"] == str(tmp_path / "dump")
+    env.reset()
+    assert "dump" not in env.step("stop")[4]
+
+
+def test_keywords_are_checked_and_numpy_values_welcome(demo_data):
+    data = demo_data / "val_seen.jsonl"
+    for kwargs, message in [
+            ({"camera": {"widht": 64}}, r"^Env: /camera/widht: expected one of width, height"),
+            ({"goal": {"position": [0, 0, 10], "radius": 3}}, r"^Env: /goal/radius: expected one"),
+            ({"start": {"position": [0, 0, 10], "yaw": 3}}, r"^Env: /start/yaw: expected one"),
+            ({"start": "1234"}, r"^Env: /start: expected \(x, y, z\)"),
+            ({"goal": (1e300, 0, 0)}, r"^Env: /goal/position: expected coordinates within"),
+            ({"index": 2**40}, r"^Env: /index: expected"),
+            ({"max_steps": 0}, r"^Env: /max_steps: expected")]:
+        with pytest.raises(ValueError, match=message):
+            fsdvln.Env(data, frames=False, **kwargs)
+    env = fsdvln.Env(data, index=np.int64(1), camera={"width": np.int64(40), "height": 32},
+                     max_steps=np.int32(5), start={"position": np.zeros(3) + 10},
+                     reward={"collision": np.int64(-5)})
+    obs, info = env.reset()
+    assert obs["rgb"].shape == (32, 40, 3) and info["index"] == 1
+    assert info["step"]["pose"]["position"] == [10.0, 10.0, 10.0]
+    assert env.step(np.array(1))[4]["actions"] == [1]
+    for action in (2**40, np.uint64(2**63), -2**40):
+        with pytest.raises(ValueError, match=r"^step: action: expected an action id 0-7"):
+            env.step(action)
+    with pytest.raises(ValueError, match=r"^reset: options\[\"index\"\]: expected"):
+        env.reset(options={"index": 2**40})
+    with pytest.raises(ValueError, match=r"^reset: options: expected a dict"):
+        env.reset(options=[("index", 1)])
+    with pytest.raises(TypeError, match="cannot be copied"):
+        __import__("copy").copy(env)
+    env.close()
+    for call in (env.reset, lambda: env.step(1), lambda: env.episodes):
+        with pytest.raises(ValueError, match=r"^Env: closed"):
+            call()
+
+
+def test_eval_writer_checks_what_it_is_given(demo_data, tmp_path):
+    data = demo_data / "val_seen.jsonl"
+    with pytest.raises(ValueError, match="no such file"):
+        fsdvln.EvalWriter(tmp_path / "out", tmp_path / "nope.jsonl", "p")
+    with pytest.raises(ValueError, match="got a directory"):
+        fsdvln.EvalWriter(tmp_path / "out", demo_data, "p")
+    with pytest.raises(ValueError, match=r"extra: expected keys other than"):
+        fsdvln.EvalWriter(tmp_path / "out", data, "p", extra={"schema": "mine/1"})
+    env = fsdvln.Env(data, frames=False)
+    writer = fsdvln.EvalWriter(tmp_path / "out", data, "p")
+    with pytest.raises(ValueError, match=r"has no episode \(reset\(\) it first\)"):
+        writer.add(env)
+    other = fsdvln.Env(demo_data / "val_unseen.jsonl", frames=False)
+    other.reset()
+    with pytest.raises(ValueError, match="this writer's episodes are"):
+        writer.add(other)
+    env.reset()
+    env.step("stop")
+    writer.add(env)
+    with pytest.raises(ValueError, match="was added already"):
+        writer.add(env)
+    writer.close()
+    assert sorted(os.listdir(tmp_path)) == ["out"]
+
+
+def test_a_step_interrupted_in_python_keeps_the_reward_right(demo_data):
+    env = fsdvln.Env(demo_data / "val_seen.jsonl", frames=False)
+    obs, info = env.reset()
+    env._sim.step(1, None, None)  # what a KeyboardInterrupt right after the C++ step leaves
+    before = env._sim.distance_to_goal()
+    obs, r, *_, info = env.step("forward_3")
+    assert r == pytest.approx(before - info["distance_to_goal_m"], abs=1e-9)
+    assert info["actions"] == [1, 1] and info["step"]["step"] == 2
