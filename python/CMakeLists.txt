@@ -30,10 +30,11 @@ set_target_properties(fsdvln_python PROPERTIES OUTPUT_NAME _core
 target_include_directories(fsdvln_python PRIVATE ${PROJECT_SOURCE_DIR} ${Python_NumPy_INCLUDE_DIRS})
 target_link_libraries(fsdvln_python PRIVATE agent train eval nlohmann_json::nlohmann_json)
 
-file(GLOB _py CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln/*.py)
+file(GLOB_RECURSE _py CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln
+  ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln/*.py)
 set(_copies)
-foreach(_f ${_py})
-  get_filename_component(_n ${_f} NAME)
+foreach(_n ${_py})
+  set(_f ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln/${_n})
   add_custom_command(OUTPUT ${_pkg}/${_n} COMMAND ${CMAKE_COMMAND} -E copy ${_f} ${_pkg}/${_n}
     DEPENDS ${_f} COMMENT "python/fsdvln/${_n}")
   list(APPEND _copies ${_pkg}/${_n})
