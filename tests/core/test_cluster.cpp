@@ -2,7 +2,7 @@
 #include <stdexcept>
 
 #include "core/cluster.h"
-#include "error_of.h"
+#include "support/error_of.h"
 
 using namespace fsd;
 using fsd::test::errorOf;

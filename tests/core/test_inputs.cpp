@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/json_reader.h"
-#include "error_of.h"
+#include "support/error_of.h"
 #include "support/support.h"
 
 using fsd::test::errorOf;

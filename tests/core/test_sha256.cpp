@@ -2,7 +2,7 @@
 #include <fstream>
 
 #include "core/sha256.h"
-#include "error_of.h"
+#include "support/error_of.h"
 #include "support/support.h"
 
 using fsd::test::errorOf;

@@ -10,7 +10,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/staging.h"
-#include "error_of.h"
+#include "support/error_of.h"
 #include "support/support.h"
 
 namespace fs = std::filesystem;

@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
-#include "error_of.h"
+#include "support/error_of.h"
 
 using fsd::test::errorOf;
 

@@ -18,6 +18,7 @@
 #include "instructions/dataset.h"
 #include "instructions/tokenizer.h"
 #include "sim/episode.h"
+#include "support/error_of.h"
 #include "support/support.h"
 #include "worlds/world_json.h"
 
@@ -85,14 +86,7 @@ std::vector<nlohmann::json> linesOf(const std::string& file) {
   return out;
 }
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using fsd::test::errorOf;
 
 // Everything but timing.jsonl, the one file that holds measured times.
 std::map<std::string, std::string> deterministicFiles(const std::string& out) {

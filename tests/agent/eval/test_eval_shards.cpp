@@ -13,6 +13,7 @@
 #include "agent/eval/merge.h"
 #include "core/error.h"
 #include "instructions/dataset.h"
+#include "support/error_of.h"
 #include "support/support.h"
 
 using namespace fsd;
@@ -51,14 +52,7 @@ EvalConfig oracle(const std::string& out, std::optional<cluster::Shard> shard = 
   return c;
 }
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using fsd::test::errorOf;
 
 // Every file but the measured times (timing.jsonl, here and in the run dumps).
 std::map<std::string, std::string> deterministicFiles(const std::string& out) {

@@ -13,6 +13,7 @@
 #include "core/sha256.h"
 #include "core/text.h"
 #include "instructions/dataset.h"
+#include "support/error_of.h"
 #include "support/support.h"
 
 using namespace fsd;
@@ -26,14 +27,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string errorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using fsd::test::errorOf;
 
 std::vector<std::string> linesOf(const std::string& file) {
   std::vector<std::string> lines;

@@ -1,7 +1,10 @@
-// Small configs shared by the fast system's tests.
+// Small configs and random networks shared by the fast system's tests.
 #pragma once
 
+#include <cstdint>
+
 #include "agent/fast/config.h"
+#include "agent/fast/fast_system.h"
 
 namespace fsd::agent::fast::test {
 
@@ -18,6 +21,22 @@ inline Config tinyConfig() {
   c.diffusion.train_steps = 10;
   c.diffusion.sample_steps = 2;
   return c;
+}
+
+// A rows x cols matrix of uniform values in [-1, 1) from Rng(seed).
+inline Mat<float> seededMat(std::uint64_t seed, int rows, int cols) {
+  nn::Rng rng(seed);
+  Mat<float> m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = float(rng.uniform(-1, 1));
+  return m;
+}
+
+// Non-zero modulations and random weights everywhere, so that every part shows in the output.
+inline FastSystem<float> randomNet(const Config& c, int contextDim, std::uint64_t seed) {
+  FastSystem<float> net(c, contextDim);
+  nn::Rng rng(seed);
+  net.init(rng, false);
+  return net;
 }
 
 }  // namespace fsd::agent::fast::test

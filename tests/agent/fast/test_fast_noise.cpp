@@ -15,19 +15,8 @@ using fsd::sim::Action;
 
 namespace {
 
-Mat<float> uniformMat(std::uint64_t seed, int rows, int cols) {
-  Rng rng(seed);
-  Mat<float> m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = float(rng.uniform(-1, 1));
-  return m;
-}
-
-FastSystem<float> randomNet(const Config& c, int contextDim, std::uint64_t seed) {
-  FastSystem<float> net(c, contextDim);
-  Rng rng(seed);
-  net.init(rng, false);  // non-zero modulations, so that the DiT is not the identity
-  return net;
-}
+using fsd::agent::fast::test::randomNet;
+using fsd::agent::fast::test::seededMat;
 
 bool sameBytes(const Mat<float>& a, const Mat<float>& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() &&
@@ -45,7 +34,7 @@ TEST_CASE("A seeded sample equals the sample on the noise its seed draws", "[fas
       c.diffusion.sample_steps = K;
       FastSystem<float> net = randomNet(c, 6, 11 + horizon);
       FastInference seeded(net, defaultNormalization()), given(net, defaultNormalization());
-      const Mat<float> vl = uniformMat(3, 6, 5);
+      const Mat<float> vl = seededMat(3, 6, 5);
       seeded.setContext(vl);
       given.setContext(vl);
       const StateVector state = {40, 5, -2, 0.5, 0.866, 22, 1, 30, 7};
@@ -71,17 +60,17 @@ TEST_CASE("Sampling in passes from a given noise equals sample() on it", "[fast]
   const Config c = test::tinyConfig();
   FastSystem<float> net = randomNet(c, 6, 5);
   FastInference a(net, defaultNormalization()), b(net, defaultNormalization());
-  const Mat<float> vl = uniformMat(8, 6, 3);
+  const Mat<float> vl = seededMat(8, 6, 3);
   a.setContext(vl);
   b.setContext(vl);
   const StateVector state = {10, 0, 3, 0, 1, 13, 0, 10, 2};
-  const Mat<float> noise = uniformMat(21, kActionDim, c.horizon) * 2.0f;
+  const Mat<float> noise = seededMat(21, kActionDim, c.horizon) * 2.0f;
   const auto whole = a.sample(state, {}, noise);
   b.begin(state, {}, noise);
   while (b.passesLeft() > 0) b.pass();
   REQUIRE(sameBytes(whole.normalized, b.finish().normalized));
   // The noise is the call's only randomness: other noise, another chunk.
-  const Mat<float> other = uniformMat(22, kActionDim, c.horizon) * 2.0f;
+  const Mat<float> other = seededMat(22, kActionDim, c.horizon) * 2.0f;
   REQUIRE(a.sample(state, {}, other).normalized != whole.normalized);
 }
 
@@ -89,7 +78,7 @@ TEST_CASE("Initial noise of the wrong shape is an fsd::Error naming both shapes"
   const Config c = test::tinyConfig();  // H = 2
   FastSystem<float> net = randomNet(c, 6, 5);
   FastInference infer(net, defaultNormalization());
-  infer.setContext(uniformMat(8, 6, 3));
+  infer.setContext(seededMat(8, 6, 3));
   const StateVector state = {10, 0, 3, 0, 1, 13, 0, 10, 2};
   REQUIRE_THROWS_WITH(
       infer.sample(state, {}, Mat<float>::Zero(kActionDim, 3)),

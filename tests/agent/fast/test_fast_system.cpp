@@ -14,20 +14,8 @@ using fsd::sim::Action;
 
 namespace {
 
-Mat<float> seededMat(std::uint64_t seed, int rows, int cols) {
-  Rng rng(seed);
-  Mat<float> m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = float(rng.uniform(-1, 1));
-  return m;
-}
-
-// Non-zero modulations and random weights everywhere, so that every part shows in the output.
-FastSystem<float> randomNet(const Config& c, int contextDim, std::uint64_t seed) {
-  FastSystem<float> net(c, contextDim);
-  Rng rng(seed);
-  net.init(rng, false);
-  return net;
-}
+using fsd::agent::fast::test::randomNet;
+using fsd::agent::fast::test::seededMat;
 
 // The DDIM loop of FastInference::sample, written over FastSystem::forward.
 Mat<float> referenceSample(FastSystem<float>& net, const Normalization& norm,

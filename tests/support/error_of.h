@@ -1,5 +1,5 @@
-// The message of the fsd::Error that `f` throws, or "" when it throws none: the core tests
-// compare whole one-line messages.
+// The message of the fsd::Error that `f` throws, or "" when it throws none: tests compare whole
+// one-line messages.
 #pragma once
 
 #include <functional>
