@@ -456,11 +456,13 @@ ResultsReport resultsTable(int table, const ResultsConfig& config,
     for (const std::string& row : externalRows) {
       const auto& here = externalOf[split];
       const auto it = here.find(row);
-      if (it == here.end())
-        t.addRow({row + " (external)", "—", "—", "—", "—", "—", "—", "—"});  // no folder here
-      else
+      if (it == here.end()) {  // no folder for this split
+        const std::string dash = "—";
+        t.addRow({row + " (external)", dash, dash, dash, dash, dash, dash, dash});
+      } else {
         add(row, row + " (external)", it->second->policy, "external", "", it->second->cell,
             it->second);
+      }
     }
     md += "\n## " + split + " (SR, OSR and collisions in %)\n\n" + t.markdown();
   }

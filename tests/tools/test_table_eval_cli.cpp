@@ -79,7 +79,8 @@ TEST_CASE("table 1 --eval: an eval folder as a row beside the flown ones, in md,
   // A row that has a folder for one split only: dashes on the other, absent from the files.
   const auto one = runFsdvln(table1("t1one") + " --eval py=" + path("ev_seen"));
   REQUIRE(one.exit_code == 0);
-  CHECK_THAT(one.out, Catch::Contains("| py (external) | — | — | — | — | — | — | — |"));
+  const std::string noFolder = "| py (external) | — | — | — | — | — | — | — |";
+  CHECK_THAT(one.out, Catch::Contains(noFolder));
   CHECK_THAT(slurp(path("t1one/table1.csv")), !Catch::Contains("train,py,"));
 
   const auto help = runFsdvln("table 1 --help");

@@ -158,7 +158,8 @@ TEST_CASE("an external row of an fsdvln eval folder has exactly that evaluation'
              Catch::Contains("| py (external) | " +
                              fsd::fixed(100 * summary["metrics"]["success_rate"].get<double>(), 1) +
                              " ["));
-  CHECK_THAT(r.markdown, Catch::Contains("| bare (external) | — | — | — | — | — | — | — |"));
+  const std::string noFolder = "| bare (external) | — | — | — | — | — | — | — |";
+  CHECK_THAT(r.markdown, Catch::Contains(noFolder));
   // The header: each folder's episodes.jsonl with its SHA-256, and the policy its summary names.
   CHECK_THAT(r.markdown,
              Catch::Contains("- py (external): external, no model; val_seen: " + seen +
