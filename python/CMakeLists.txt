@@ -30,6 +30,10 @@ set_target_properties(fsdvln_python PROPERTIES OUTPUT_NAME _core
 target_include_directories(fsdvln_python PRIVATE ${PROJECT_SOURCE_DIR} ${Python_NumPy_INCLUDE_DIRS})
 target_link_libraries(fsdvln_python PRIVATE agent train eval nlohmann_json::nlohmann_json)
 
+# `fsdvln bench python` runs python/bench/env_step.py in this interpreter, with this package.
+target_compile_definitions(bench PRIVATE FSDVLN_PYTHON_EXECUTABLE="${Python_EXECUTABLE}"
+  FSDVLN_PYTHON_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+
 file(GLOB_RECURSE _py CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln
   ${CMAKE_CURRENT_SOURCE_DIR}/fsdvln/*.py)
 set(_copies)

@@ -77,7 +77,8 @@ TEST_CASE("The registry offers the six suites in layer order", "[bench]") {
     CHECK(s.run != nullptr);
     CHECK(s.takes_world_files == (s.name == "render"));
   }
-  CHECK(names == std::vector<std::string>{"worlds", "sim", "render", "nn", "agent", "safety"});
+  CHECK(names ==
+        std::vector<std::string>{"worlds", "sim", "render", "nn", "agent", "safety", "python"});
   REQUIRE(findSuite("worlds") != nullptr);
   CHECK(findSuite("worlds")->name == "worlds");
   CHECK(findSuite("eval") == nullptr);
@@ -92,6 +93,33 @@ TEST_CASE("The worlds suite gives one figure per style and one for validation", 
   for (std::size_t i = 0; i < 5; ++i) CHECK(results[i].name == "worlds.generate_ms");
   CHECK(results[5].name == "worlds.validate_ms");
   for (const auto& r : results) CHECK(r.repeats == 3);
+}
+
+TEST_CASE("The python suite reads Env.step's figures back from the module's interpreter",
+          "[bench][gl]") {
+  BenchOptions options;
+  options.quick = true;
+  std::vector<BenchResult> results;
+  try {
+    results = findSuite("python")->run(options);
+  } catch (const fsd::Error& e) {
+    // A build without the module says so, and nothing else.
+    CHECK(std::string(e.what()) ==
+          "bench python: this fsdvln was built without the Python module (configure with "
+          "-DFSDVLN_PYTHON=ON; docs/python.md)");
+    return;
+  }
+  REQUIRE(results.size() == 3);
+  CHECK(results[0].name == "python.runner_step_ms");
+  CHECK(results[1].name == "python.env_step_ms");
+  CHECK(results[2].name == "python.env_step_ratio");
+  for (const auto& r : results) {
+    CHECK(r.value > 0);
+    CHECK(r.repeats == 3);
+  }
+  // The ratio is of the two medians' episodes, so it is near their quotient, not anything.
+  CHECK(results[2].value > 0.2);
+  CHECK(results[2].value < 5);
 }
 
 TEST_CASE("Medians and repeats", "[bench]") {
