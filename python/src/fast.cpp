@@ -208,7 +208,27 @@ py::dict fastSample(const std::string& modelPath, const py::object& vlsf, const 
 
 // The x^K that the fsd policy's call with `seed` starts from: with the fsd policy's seeds
 // (mix_seed), a Python fast system flies the C++ agent's flights.
-py::array_t<float> fastNoise(const std::string& modelPath, std::uint64_t seed) {
+// A seed as the C++ takes it: any Python integer (NumPy's too) from 0 to 2^64 - 1, else a
+// one-line ValueError rather than pybind11's listing of the overloads.
+std::uint64_t seedOf(const py::object& o, const std::string& what) {
+  const std::string expected = what + ": expected an integer from 0 to 2^64 - 1, got ";
+  if (!PyIndex_Check(o.ptr()) || PyBool_Check(o.ptr()))
+    throw py::value_error(expected + std::string(py::repr(o)));
+  const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(o.ptr()));
+  const unsigned long long v = PyLong_AsUnsignedLongLong(i.ptr());
+  if (PyErr_Occurred()) {
+    PyErr_Clear();
+    throw py::value_error(expected + std::string(py::repr(o)));
+  }
+  return v;
+}
+
+std::uint64_t mixSeedOf(const py::object& seed, const py::object& index) {
+  return mixSeed(seedOf(seed, "mix_seed: seed"), seedOf(index, "mix_seed: index"));
+}
+
+py::array_t<float> fastNoise(const std::string& modelPath, const py::object& seedObject) {
+  const std::uint64_t seed = seedOf(seedObject, "fast_noise: seed");
   const std::shared_ptr<const FsdModel> model = modelFor(modelPath);
   const nn::Mat<float> x = model->fastInference().seededNoise(seed);
   py::array_t<float> out({int(x.cols()), int(x.rows())});
@@ -223,7 +243,7 @@ void bindFast(py::module_& m) {
         "float32 [H, 4]: the initial noise the C++ fast system draws for `seed` (the fsd "
         "policy's call at step t of episode i of an evaluation with seed S uses "
         "mix_seed(mix_seed(S, i), t)).");
-  m.def("mix_seed", &mixSeed, py::arg("seed"), py::arg("index"),
+  m.def("mix_seed", &mixSeedOf, py::arg("seed"), py::arg("index"),
         "The seed of item `index` of a run seeded `seed` (core/random.h's mixSeed).");
   m.def("fast_sample", &fastSample, py::arg("model_path"), py::arg("vlsf"), py::arg("state"),
         py::arg("previous"), py::arg("noise"),

@@ -179,3 +179,21 @@ def test_fast_sample_refuses_bad_inputs_with_one_line(models_dir):
         _core.fast_sample(str(models_dir / "no-such.safetensors"), **good)
     with pytest.raises(ValueError, match="agent_model"):
         _core.fast_sample(str(models_dir / "seq2seq.safetensors"), **good)
+
+
+def test_seeds_are_any_integer_in_range_and_refused_in_one_line_otherwise(models_dir):
+    path = str(models_dir / "fsd-default.safetensors")
+    assert _core.mix_seed(np.uint64(2**64 - 1), 3) == _core.mix_seed(2**64 - 1, np.int8(3))
+    assert _core.mix_seed(0, 1) != _core.mix_seed(1, 0)
+    a = _core.fast_noise(path, np.int64(7))
+    assert a.shape == (1, 4) and a.dtype == np.float32
+    assert np.array_equal(a, _core.fast_noise(path, 7))
+    for call, name in [(lambda: _core.mix_seed(2**64, 0), "mix_seed: seed"),
+                       (lambda: _core.mix_seed(0, -1), "mix_seed: index"),
+                       (lambda: _core.mix_seed(1.5, 0), "mix_seed: seed"),
+                       (lambda: _core.fast_noise(path, -1), "fast_noise: seed"),
+                       (lambda: _core.fast_noise(path, True), "fast_noise: seed")]:
+        with pytest.raises(ValueError) as e:
+            call()
+        assert str(e.value).startswith(name + ": expected an integer from 0 to 2^64 - 1, got ")
+        assert "\n" not in str(e.value)
