@@ -232,6 +232,8 @@ class Env:
         return obs
 
     def _info(self, record, distance):
+        if self._episode is None:  # a reset interrupted between the simulator and here
+            self._episode = json.loads(self._sim.episode())
         e = self._episode
         info = {"step": record, "index": self._sim.index, "episode_id": e.get("episode_id", ""),
                 "world": e.get("world", ""), "instruction": e.get("instruction", ""),
