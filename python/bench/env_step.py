@@ -63,7 +63,12 @@ def main(argv=None):
     c_ms = statistics.median(cxx) * 1e3
     p_ms = statistics.median(py) * 1e3
     ratio = statistics.median([q / c for q, c in zip(py, cxx)])
-    params = {"size": a.size, "episodes": n, "data": os.path.relpath(a.data)}
+    # The episode file as the repository names it (else its absolute path): the same params
+    # whatever folder the bench ran from.
+    root = os.path.abspath(os.path.join(HERE, "..", ".."))
+    data = os.path.abspath(a.data)
+    shown = os.path.relpath(data, root) if data.startswith(root + os.sep) else data
+    params = {"size": a.size, "episodes": n, "data": shown}
     results = [
         {"name": "python.runner_step_ms", "value": round(c_ms, 4), "unit": "ms",
          "repeats": a.repeats, "params": params},
