@@ -196,11 +196,15 @@ FastInference::Chunk FastInference::sample(const StateVector& state,
   return finish();
 }
 
-Mat<float> FastInference::seededNoise(std::uint64_t seed) const {
-  Mat<float> x(kActionDim, config_.horizon);
+Mat<float> seededNoise(std::uint64_t seed, int horizon) {
+  Mat<float> x(kActionDim, horizon);
   Rng rng(seed);
   gaussianNoise(rng, x.data(), int(x.size()));
   return x;
+}
+
+Mat<float> FastInference::seededNoise(std::uint64_t seed) const {
+  return fast::seededNoise(seed, config_.horizon);
 }
 
 void FastInference::begin(const StateVector& state, const std::vector<sim::Action>& previous,

@@ -67,6 +67,10 @@ template <typename T>
 void historyInputs(const std::vector<sim::Action>& previous, int history,
                    const Normalizer& actionNorm, Eigen::Ref<Mat<T>> out);
 
+// The x^K [kActionDim x horizon] that a call seeded `seed` starts from: Gaussian noise from
+// Rng(seed), column by column. It needs no network, only the chunk length.
+Mat<float> seededNoise(std::uint64_t seed, int horizon);
+
 class FastInference {
  public:
   // Copies what it needs of the network (the DiT repacked for the inference path), so the
@@ -93,7 +97,7 @@ class FastInference {
   // call (DDIM with eta = 0 draws nothing after it), so a twin fed the same noise must agree.
   Chunk sample(const StateVector& state, const std::vector<sim::Action>& previous,
                const nn::ConstRef<float>& noise);
-  // The x^K that sample(state, previous, seed) starts from.
+  // The x^K that sample(state, previous, seed) starts from (fast::seededNoise at this horizon).
   Mat<float> seededNoise(std::uint64_t seed) const;
 
   // The same call in pieces, for a caller that may change the context between passes (the

@@ -206,8 +206,6 @@ py::dict fastSample(const std::string& modelPath, const py::object& vlsf, const 
   return out;
 }
 
-// The x^K that the fsd policy's call with `seed` starts from: with the fsd policy's seeds
-// (mix_seed), a Python fast system flies the C++ agent's flights.
 // A seed as the C++ takes it: any Python integer (NumPy's too) from 0 to 2^64 - 1, else a
 // one-line ValueError rather than pybind11's listing of the overloads.
 std::uint64_t seedOf(const py::object& o, const std::string& what) {
@@ -227,10 +225,13 @@ std::uint64_t mixSeedOf(const py::object& seed, const py::object& index) {
   return mixSeed(seedOf(seed, "mix_seed: seed"), seedOf(index, "mix_seed: index"));
 }
 
+// The x^K that the fsd policy's call with `seed` starts from: with the fsd policy's seeds
+// (mix_seed), a Python fast system flies the C++ agent's flights. Drawn without building an
+// inference path: it depends on the seed and the chunk length only.
 py::array_t<float> fastNoise(const std::string& modelPath, const py::object& seedObject) {
   const std::uint64_t seed = seedOf(seedObject, "fast_noise: seed");
   const std::shared_ptr<const FsdModel> model = modelFor(modelPath);
-  const nn::Mat<float> x = model->fastInference().seededNoise(seed);
+  const nn::Mat<float> x = fast::seededNoise(seed, model->config().fast.horizon);
   py::array_t<float> out({int(x.cols()), int(x.rows())});
   std::memcpy(out.mutable_data(), x.data(), sizeof(float) * std::size_t(x.size()));
   return out;

@@ -22,17 +22,23 @@ struct CommandResult {
   std::string out, err;
 };
 
-// Runs `command` (shell words) with stdin from `in` and stdout, stderr into files of `dir`.
-inline CommandResult runShell(const TempDir& dir, const std::string& command,
-                              const std::string& in) {
+// Runs the shell line `line` (its stdin already given, by a redirection or a pipe) with the
+// last command's stdout and stderr into files of `dir`.
+inline CommandResult runShellLine(const TempDir& dir, const std::string& line) {
   const std::string out = dir / "out", err = dir / "err";
-  const std::string cmd = command + " <'" + in + "' >'" + out + "' 2>'" + err + "'";
+  const std::string cmd = line + " >'" + out + "' 2>'" + err + "'";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   r.out = slurp(out);
   r.err = slurp(err);
   return r;
+}
+
+// Runs `command` (shell words) with stdin from `in` and stdout, stderr into files of `dir`.
+inline CommandResult runShell(const TempDir& dir, const std::string& command,
+                              const std::string& in) {
+  return runShellLine(dir, command + " <'" + in + "'");
 }
 
 // `args` is appended to the binary's path as shell words; `input` is fed to stdin. With

@@ -46,6 +46,7 @@ TEST_CASE("A seeded sample equals the sample on the noise its seed draws", "[fas
         Rng rng(seed);
         gaussianNoise(rng, noise.data(), int(noise.size()));
         REQUIRE(sameBytes(seeded.seededNoise(seed), noise));
+        REQUIRE(sameBytes(fsd::agent::fast::seededNoise(seed, horizon), noise));
         const auto a = seeded.sample(state, previous, seed);
         const auto b = given.sample(state, previous, noise);
         REQUIRE(sameBytes(a.normalized, b.normalized));
